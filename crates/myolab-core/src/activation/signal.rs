@@ -1,0 +1,90 @@
+use crate::signal::length::{check_samples, interpolate};
+use crate::ParamError;
+use std::cell::Cell;
+
+/// Activation as a function of time (dimensionless, >= 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActivationSignal {
+    kind: Kind,
+    /// Index of the segment last looked up: the integrators ask for nearly increasing times,
+    /// so most look-ups are O(1).
+    hint: Cell<usize>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Kind {
+    /// `a(t) = target_i + (a0_i − target_i)·exp(−(t − start_i)/τ_i)` on `[start_i, start_{i+1})`.
+    Exponential {
+        starts: Vec<f64>,
+        a0: Vec<f64>,
+        target: Vec<f64>,
+        inv_tau: Vec<f64>,
+    },
+    /// A prescribed trace, linearly interpolated and held outside its span.
+    Sampled { times_s: Vec<f64>, values: Vec<f64> },
+}
+
+impl ActivationSignal {
+    pub(crate) fn exponential(
+        starts: Vec<f64>,
+        a0: Vec<f64>,
+        target: Vec<f64>,
+        inv_tau: Vec<f64>,
+    ) -> Self {
+        Self {
+            kind: Kind::Exponential {
+                starts,
+                a0,
+                target,
+                inv_tau,
+            },
+            hint: Cell::new(0),
+        }
+    }
+
+    /// A prescribed activation trace (e.g. obtained by inverting the model on isometric
+    /// force, as in Perreault et al.); values must be finite and >= 0.
+    pub fn prescribed(times_s: Vec<f64>, values: Vec<f64>) -> Result<Self, ParamError> {
+        check_samples("activation", &times_s, &values)?;
+        if let Some(&bad) = values.iter().find(|&&a| a < 0.0) {
+            return Err(ParamError::new(
+                "activation_samples",
+                bad,
+                "activation must be >= 0",
+            ));
+        }
+        Ok(Self {
+            kind: Kind::Sampled { times_s, values },
+            hint: Cell::new(0),
+        })
+    }
+
+    /// Activation at time `t` (s).
+    #[inline]
+    pub fn value(&self, t: f64) -> f64 {
+        match &self.kind {
+            Kind::Sampled { times_s, values } => interpolate(times_s, values, t).0,
+            Kind::Exponential {
+                starts,
+                a0,
+                target,
+                inv_tau,
+            } => {
+                if starts.is_empty() || t < starts[0] {
+                    return a0.first().copied().unwrap_or(0.0);
+                }
+                let n = starts.len();
+                let mut i = self.hint.get().min(n - 1);
+                if !(starts[i] <= t && (i + 1 == n || t < starts[i + 1])) {
+                    if i + 2 < n && starts[i + 1] <= t && t < starts[i + 2] {
+                        i += 1;
+                    } else {
+                        i = starts.partition_point(|&s| s <= t) - 1;
+                    }
+                    self.hint.set(i);
+                }
+                target[i] + (a0[i] - target[i]) * (-(t - starts[i]) * inv_tau[i]).exp()
+            }
+        }
+    }
+}

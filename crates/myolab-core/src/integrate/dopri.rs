@@ -1,0 +1,159 @@
+use super::{check_finite, Integrator, OdeSystem, Stats};
+use crate::{positive, ParamError, SimError};
+
+/// Dormand-Prince 5(4) with embedded error estimate and step-size control (Dormand &
+/// Prince 1980, J Comput Appl Math 6:19; coefficients as in Hairer, Nørsett & Wanner,
+/// *Solving ODEs I*, Table 5.2). The error norm is the RMS over components of
+/// `err_i / (atol + rtol·max(|y_i|, |y_new,i|))`; a step is accepted when it is <= 1 and the
+/// next step is `h·min(5, max(0.2, 0.9·err^(−1/5)))`. Steps never cross the end of the
+/// output interval, so output samples are exact step ends (no dense-output interpolation).
+#[derive(Debug, Clone)]
+pub struct DormandPrince {
+    rtol: f64,
+    atol: f64,
+    h_min: f64,
+    h_max: f64,
+    h: f64,
+    stats: Stats,
+}
+
+impl DormandPrince {
+    pub fn new(rtol: f64, atol: f64, h_max_s: f64) -> Result<Self, ParamError> {
+        Ok(Self {
+            rtol: positive("rtol", rtol)?,
+            atol: positive("atol", atol)?,
+            h_min: 1e-12,
+            h_max: positive("max_step_s", h_max_s)?,
+            h: 0.0,
+            stats: Stats::default(),
+        })
+    }
+}
+
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const B1: f64 = 35.0 / 384.0;
+const B3: f64 = 500.0 / 1113.0;
+const B4: f64 = 125.0 / 192.0;
+const B5: f64 = -2187.0 / 6784.0;
+const B6: f64 = 11.0 / 84.0;
+// error coefficients: b (5th order) − b̂ (4th order)
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+
+impl<const N: usize> Integrator<N> for DormandPrince {
+    fn advance<S: OdeSystem<N>>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64; N],
+    ) -> Result<(), SimError> {
+        let mut t = t0;
+        if self.h <= 0.0 {
+            self.h = ((t1 - t0) * 0.1).min(self.h_max);
+        }
+        let comb = |y: &[f64; N], h: f64, ks: &[(&[f64; N], f64)]| {
+            let mut out = *y;
+            for (k, a) in ks {
+                for i in 0..N {
+                    out[i] += h * a * k[i];
+                }
+            }
+            out
+        };
+        while t < t1 {
+            let remaining = t1 - t;
+            let mut h = self.h.min(self.h_max);
+            let last = h >= remaining * (1.0 - 1e-12);
+            if last {
+                h = remaining;
+            }
+            let k1 = sys.rhs(t, y);
+            let k2 = sys.rhs(t + C2 * h, &comb(y, h, &[(&k1, A21)]));
+            let k3 = sys.rhs(t + C3 * h, &comb(y, h, &[(&k1, A31), (&k2, A32)]));
+            let k4 = sys.rhs(
+                t + C4 * h,
+                &comb(y, h, &[(&k1, A41), (&k2, A42), (&k3, A43)]),
+            );
+            let k5 = sys.rhs(
+                t + C5 * h,
+                &comb(y, h, &[(&k1, A51), (&k2, A52), (&k3, A53), (&k4, A54)]),
+            );
+            let k6 = sys.rhs(
+                t + h,
+                &comb(
+                    y,
+                    h,
+                    &[(&k1, A61), (&k2, A62), (&k3, A63), (&k4, A64), (&k5, A65)],
+                ),
+            );
+            let yn = comb(
+                y,
+                h,
+                &[(&k1, B1), (&k3, B3), (&k4, B4), (&k5, B5), (&k6, B6)],
+            );
+            let k7 = sys.rhs(t + h, &yn);
+            self.stats.rhs_evaluations += 7;
+            let mut err2 = 0.0;
+            for i in 0..N {
+                let e = h
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+                let sc = self.atol + self.rtol * y[i].abs().max(yn[i].abs());
+                err2 += (e / sc) * (e / sc);
+            }
+            let err = (err2 / N as f64).sqrt();
+            let factor = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+            };
+            if err <= 1.0 && err.is_finite() {
+                *y = yn;
+                t = if last { t1 } else { t + h };
+                self.stats.steps += 1;
+                if !last || factor < 1.0 {
+                    self.h = (h * factor).min(self.h_max);
+                }
+            } else {
+                self.stats.rejected_steps += 1;
+                self.h = h * if err.is_finite() {
+                    factor.min(1.0)
+                } else {
+                    0.2
+                };
+                if self.h < self.h_min {
+                    return Err(SimError::StepTooSmall {
+                        t_s: t,
+                        h_min_s: self.h_min,
+                    });
+                }
+            }
+        }
+        check_finite(y, t1)
+    }
+    fn stats(&self) -> Stats {
+        self.stats
+    }
+}

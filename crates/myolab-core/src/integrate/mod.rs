@@ -1,0 +1,101 @@
+//! Time integrators behind one trait.
+//!
+//! A system is `dy/dt = f(t, y)` with a fixed, small state size `N` (1 or 2 for the seed
+//! models), so states are stack arrays and nothing allocates in the inner loop.
+//!
+//! | method | order | stability | use |
+//! |---|---|---|---|
+//! | [`Rk4`] | 4 | explicit | Perreault et al. (two-element model) |
+//! | [`Heun`] | 2 | explicit | Blümel et al. ("improved Euler" + RK2 correction) |
+//! | [`DormandPrince`] | 5(4) | explicit, adaptive error control | non-stiff, tolerance-driven |
+//! | [`Sdirk2`] | 2 | L-stable implicit (Newton) | stiff: the stick-insect mass-damper |
+//!
+//! Every method advances over an output interval `[t0, t1]` in whole internal steps, so the
+//! output is sampled at the requested rate whatever the internal step.
+
+mod dopri;
+mod explicit;
+pub mod linalg;
+mod sdirk;
+
+pub use dopri::DormandPrince;
+pub use explicit::{Heun, Rk4};
+pub use sdirk::Sdirk2;
+
+use crate::SimError;
+
+/// `dy/dt = f(t, y)`.
+pub trait OdeSystem<const N: usize> {
+    fn rhs(&mut self, t: f64, y: &[f64; N]) -> [f64; N];
+
+    /// `∂f/∂y` (row i, column j = ∂f_i/∂y_j). The default is a forward difference; systems
+    /// with an analytic Jacobian override it (and test it against this default).
+    fn jacobian(&mut self, t: f64, y: &[f64; N]) -> [[f64; N]; N] {
+        finite_difference_jacobian(self, t, y)
+    }
+}
+
+/// Forward-difference Jacobian with steps `√ε·max(|y_j|, 1)`.
+pub fn finite_difference_jacobian<const N: usize, S: OdeSystem<N> + ?Sized>(
+    sys: &mut S,
+    t: f64,
+    y: &[f64; N],
+) -> [[f64; N]; N] {
+    let f0 = sys.rhs(t, y);
+    let mut jac = [[0.0; N]; N];
+    for j in 0..N {
+        let h = f64::EPSILON.sqrt() * y[j].abs().max(1.0);
+        let mut yp = *y;
+        yp[j] += h;
+        let f1 = sys.rhs(t, &yp);
+        for i in 0..N {
+            jac[i][j] = (f1[i] - f0[i]) / h;
+        }
+    }
+    jac
+}
+
+/// Work counters of an integrator.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Stats {
+    pub steps: u64,
+    pub rejected_steps: u64,
+    pub rhs_evaluations: u64,
+    pub jacobian_evaluations: u64,
+    pub newton_iterations: u64,
+}
+
+/// An integration method.
+pub trait Integrator<const N: usize> {
+    /// Advance `y` from `t0` to `t1`.
+    fn advance<S: OdeSystem<N>>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        t1: f64,
+        y: &mut [f64; N],
+    ) -> Result<(), SimError>;
+
+    fn stats(&self) -> Stats;
+}
+
+/// Number of equal internal steps of at most `max_step` that cover `[t0, t1]`.
+pub(crate) fn substeps(t0: f64, t1: f64, max_step: f64) -> (usize, f64) {
+    let span = t1 - t0;
+    let n = ((span / max_step) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+    (n, span / n as f64)
+}
+
+pub(crate) fn check_finite<const N: usize>(y: &[f64; N], t: f64) -> Result<(), SimError> {
+    if y.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(SimError::NonFinite {
+            t_s: t,
+            what: "integrator state",
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;

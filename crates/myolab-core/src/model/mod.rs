@@ -1,0 +1,114 @@
+//! Muscle models: compositions of elements with a force balance.
+//!
+//! A model's state is a small array (`N` entries). What holds the far end of the muscle is
+//! a [`Drive`]: a prescribed muscle(-tendon) length or a prescribed force (the isotonic
+//! phase of the servo lever).
+
+pub mod four_element;
+pub mod presets;
+pub mod two_element;
+
+pub use four_element::{FourElement, FourElementMassless, FourElementParams};
+pub use two_element::{TwoElement, TwoElementParams};
+
+use crate::SimError;
+
+/// What the muscle's far end is held by during one integration interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Drive {
+    /// Muscle-tendon length in mm.
+    Length { length_mm: f64 },
+    /// Force delivered by the load, in the model's force unit ([`MuscleModel::force_unit`]).
+    Force { force: f64 },
+}
+
+/// Unit of a model's forces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForceUnit {
+    Newton,
+    Millinewton,
+}
+
+impl ForceUnit {
+    /// The suffix used in column and field names (`force_N`, `force_mN`).
+    pub fn suffix(self) -> &'static str {
+        match self {
+            ForceUnit::Newton => "N",
+            ForceUnit::Millinewton => "mN",
+        }
+    }
+}
+
+/// Documentation of one model parameter, for `myolab models` and `docs/models.md`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ParamInfo {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub default: f64,
+    pub meaning: &'static str,
+    pub source: &'static str,
+}
+
+/// A muscle model with an `N`-dimensional state.
+pub trait MuscleModel<const N: usize> {
+    /// Everything that depends only on activation, computed once per activation value.
+    type AtActivation: Copy;
+
+    fn at_activation(&self, activation: f64) -> Self::AtActivation;
+
+    /// `dy/dt` under `drive`.
+    fn derivative(&self, p: &Self::AtActivation, drive: Drive, y: &[f64; N]) -> [f64; N];
+
+    /// `∂(dy/dt)/∂y`, where the model has it in closed form.
+    fn jacobian(
+        &self,
+        _p: &Self::AtActivation,
+        _drive: Drive,
+        _y: &[f64; N],
+    ) -> Option<[[f64; N]; N]> {
+        None
+    }
+
+    /// Force at the muscle's far end (tendon / series-element force), in [`Self::force_unit`].
+    fn output_force(&self, p: &Self::AtActivation, drive: Drive, y: &[f64; N]) -> f64;
+
+    /// Muscle(-tendon) length in mm: the prescribed one, or under a force drive the length
+    /// the elements take at that force.
+    fn mtu_length(&self, drive: Drive, y: &[f64; N]) -> f64;
+
+    /// The state at rest (zero velocity, forces balanced) at a given length and activation.
+    fn equilibrium(&self, p: &Self::AtActivation, length_mm: f64) -> Result<[f64; N], SimError>;
+
+    fn force_unit(&self) -> ForceUnit;
+
+    /// Column names of the state entries, with units.
+    fn state_names(&self) -> [&'static str; N];
+
+    /// Names of further derived outputs (with units).
+    fn extra_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// Values of the further outputs, in the order of [`Self::extra_names`].
+    fn extras(&self, _p: &Self::AtActivation, _drive: Drive, _y: &[f64; N], _out: &mut Vec<f64>) {}
+}
+
+/// Bisection for a sign change of `g` on `[lo, hi]` (`g(lo) > 0 >= g(hi)` expected).
+pub(crate) fn bisect(mut lo: f64, mut hi: f64, g: impl Fn(f64) -> f64) -> Option<f64> {
+    let (glo, ghi) = (g(lo), g(hi));
+    if !(glo > 0.0 && ghi <= 0.0) {
+        return None;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if g(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}

@@ -1,0 +1,325 @@
+//! The two-element Hill model of Perreault, Heckman & Sandercock (cat soleus): a contractile
+//! element (CE) in series with a piecewise-exponential series-elastic element (SE).
+
+use super::{bisect, Drive, ForceUnit, MuscleModel, ParamInfo};
+use crate::element::elastic::PiecewiseExponentialSpring;
+use crate::element::force_length::OttenForceLength;
+use crate::element::force_velocity::HillForceVelocity;
+use crate::element::{Elastic, Eval, ForceLength, InvertibleForceVelocity};
+use crate::{non_negative, positive, ParamError, SimError};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of [`TwoElement`]. Units are in the names. The nine shape parameters are the
+/// three of the force-length curve, the four of the force-velocity curve and the two of the
+/// series spring; `f_max_n`, the geometry and the capacity floor complete the model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TwoElementParams {
+    pub f_max_n: f64,
+    pub l_opt_mm: f64,
+    pub tendon_slack_mm: f64,
+    pub pennation_deg: f64,
+    pub fl_omega: f64,
+    pub fl_beta: f64,
+    pub fl_rho: f64,
+    pub v_max_lopt_per_s: f64,
+    pub fv_curvature: f64,
+    pub fv_f_ecc: f64,
+    pub fv_ecc_slope_ratio: f64,
+    pub tendon_strain_at_fmax: f64,
+    pub tendon_k_toe: f64,
+    pub force_capacity_floor: f64,
+}
+
+impl Default for TwoElementParams {
+    fn default() -> Self {
+        super::presets::cat_soleus()
+    }
+}
+
+/// Two-element Hill model (Perreault, Heckman & Sandercock, eq. 1), lengths in mm, forces in N.
+///
+/// ```text
+/// state:    L_CE (fibre length, mm)
+/// tendon:   L_T = L_MT − L_CE·cos α,  ε = (L_T − L_slack)/L_slack,  F_T = F_max·F_SE(ε)
+/// CE:       F_CE·cos α = F_max · max(A·F_LT(L_CE/l_opt)·cos α, δ) · F_FV(v_CE/l_opt)
+/// balance:  F_T = F_CE·cos α  ⇒  v_CE = l_opt · F_FV⁻¹( F_SE(ε) / max(A·F_LT·cos α, δ) )
+/// ```
+///
+/// α is a constant pennation angle (7° for cat soleus; the paper's model has none, and at 7°
+/// `cos α = 0.9925`). `δ` (`force_capacity_floor`, default 0.01) keeps the inverse
+/// force-velocity defined at zero activation or zero force-length: it changes the model only
+/// where `A·F_LT·cos α < δ`, i.e. below 1 % of maximum force capacity, where the CE would
+/// otherwise offer no resistance and the equation is singular (the role of Thelen's minimum
+/// activation of 0.01). With `A = 0` the muscle then rests with a tendon force of `δ·F_max`
+/// at most. Smaller `δ` is allowed and makes the system stiffer (`∂v/∂L_CE ∝ 1/δ`): use
+/// the implicit integrator then.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwoElement {
+    params: TwoElementParams,
+    fl: OttenForceLength,
+    fv: HillForceVelocity,
+    se: PiecewiseExponentialSpring,
+    cos_alpha: f64,
+}
+
+impl TwoElement {
+    pub fn new(params: TwoElementParams) -> Result<Self, ParamError> {
+        let p = params;
+        positive("f_max_n", p.f_max_n)?;
+        positive("l_opt_mm", p.l_opt_mm)?;
+        positive("tendon_slack_mm", p.tendon_slack_mm)?;
+        non_negative("pennation_deg", p.pennation_deg)?;
+        if p.pennation_deg >= 60.0 {
+            return Err(ParamError::new(
+                "pennation_deg",
+                p.pennation_deg,
+                "must be < 60°",
+            ));
+        }
+        positive("force_capacity_floor", p.force_capacity_floor)?;
+        if p.force_capacity_floor >= 0.5 {
+            return Err(ParamError::new(
+                "force_capacity_floor",
+                p.force_capacity_floor,
+                "must be < 0.5 (it is a regularisation, not a force level)",
+            ));
+        }
+        Ok(Self {
+            fl: OttenForceLength::new(p.fl_omega, p.fl_beta, p.fl_rho)?,
+            fv: HillForceVelocity::new(
+                p.v_max_lopt_per_s,
+                p.fv_curvature,
+                p.fv_f_ecc,
+                p.fv_ecc_slope_ratio,
+            )?,
+            se: PiecewiseExponentialSpring::new(p.tendon_strain_at_fmax, p.tendon_k_toe)?,
+            cos_alpha: p.pennation_deg.to_radians().cos(),
+            params,
+        })
+    }
+
+    pub fn params(&self) -> &TwoElementParams {
+        &self.params
+    }
+
+    /// Normalised tendon force at a tendon length (mm).
+    fn tendon(&self, tendon_mm: f64) -> f64 {
+        let ls = self.params.tendon_slack_mm;
+        self.se.elastic_force((tendon_mm - ls) / ls).value
+    }
+
+    /// Capacity `max(A·F_LT·cos α, δ)` at fibre length `l_ce` (mm).
+    fn capacity(&self, act: f64, l_ce: f64) -> f64 {
+        let fl = self.fl.force_length(l_ce / self.params.l_opt_mm).value;
+        (act * fl * self.cos_alpha).max(self.params.force_capacity_floor)
+    }
+
+    /// Capacity and its derivative with respect to `l_ce` (mm).
+    fn capacity_eval(&self, act: f64, l_ce: f64) -> Eval {
+        let fl = self.fl.force_length(l_ce / self.params.l_opt_mm);
+        let c = act * fl.value * self.cos_alpha;
+        if c >= self.params.force_capacity_floor {
+            Eval::new(c, act * fl.slope * self.cos_alpha / self.params.l_opt_mm)
+        } else {
+            Eval::new(self.params.force_capacity_floor, 0.0)
+        }
+    }
+
+    /// Fibre velocity (mm/s) at which the CE carries the normalised tendon force `f_t`.
+    fn fibre_velocity(&self, act: f64, l_ce: f64, f_t: f64) -> f64 {
+        let r = f_t / self.capacity(act, l_ce);
+        self.fv.velocity_at(r).value * self.params.l_opt_mm
+    }
+
+    /// Normalised tendon force and its derivative with respect to `l_ce`.
+    fn tendon_eval(&self, drive: Drive, l_ce: f64) -> Eval {
+        match drive {
+            Drive::Length { length_mm } => {
+                let ls = self.params.tendon_slack_mm;
+                let e = self
+                    .se
+                    .elastic_force((length_mm - l_ce * self.cos_alpha - ls) / ls);
+                Eval::new(e.value, -e.slope * self.cos_alpha / ls)
+            }
+            Drive::Force { force } => Eval::new((force / self.params.f_max_n).max(0.0), 0.0),
+        }
+    }
+
+    fn normalised_tendon_force(&self, drive: Drive, l_ce: f64) -> f64 {
+        self.tendon_eval(drive, l_ce).value
+    }
+
+    /// Parameter documentation for `myolab models`.
+    pub fn parameter_info() -> Vec<ParamInfo> {
+        super::presets::cat_soleus_info()
+    }
+}
+
+/// Activation value (the two-element model has no activation-dependent shape).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Activation(pub f64);
+
+impl MuscleModel<1> for TwoElement {
+    type AtActivation = Activation;
+
+    fn at_activation(&self, activation: f64) -> Activation {
+        Activation(activation.max(0.0))
+    }
+
+    fn derivative(&self, p: &Activation, drive: Drive, y: &[f64; 1]) -> [f64; 1] {
+        let f_t = self.normalised_tendon_force(drive, y[0]);
+        [self.fibre_velocity(p.0, y[0], f_t)]
+    }
+
+    /// `d v_CE / d L_CE = l_opt · (dF_FV⁻¹/dr) · (F_T'·c − F_T·c')/c²`, `r = F_T/c`.
+    fn jacobian(&self, p: &Activation, drive: Drive, y: &[f64; 1]) -> Option<[[f64; 1]; 1]> {
+        let ft = self.tendon_eval(drive, y[0]);
+        let c = self.capacity_eval(p.0, y[0]);
+        let dv = self.fv.velocity_at(ft.value / c.value).slope;
+        let dr = (ft.slope * c.value - ft.value * c.slope) / (c.value * c.value);
+        Some([[self.params.l_opt_mm * dv * dr]])
+    }
+
+    fn output_force(&self, _p: &Activation, drive: Drive, y: &[f64; 1]) -> f64 {
+        self.normalised_tendon_force(drive, y[0]) * self.params.f_max_n
+    }
+
+    fn mtu_length(&self, drive: Drive, y: &[f64; 1]) -> f64 {
+        match drive {
+            Drive::Length { length_mm } => length_mm,
+            Drive::Force { force } => {
+                let strain = self.se.length_at((force / self.params.f_max_n).max(0.0));
+                y[0] * self.cos_alpha + self.params.tendon_slack_mm * (1.0 + strain)
+            }
+        }
+    }
+
+    fn equilibrium(&self, p: &Activation, length_mm: f64) -> Result<[f64; 1], SimError> {
+        // v = 0 ⇔ F_SE(ε) = capacity(L_CE) (F_FV(0) = 1). g decreases from > 0 (tendon
+        // stretched to twice F_max) to < 0 (tendon slack).
+        let ls = self.params.tendon_slack_mm;
+        let hi = (length_mm - ls) / self.cos_alpha;
+        let lo = (length_mm - ls * (1.0 + self.se.length_at(2.0))) / self.cos_alpha;
+        let g = |l: f64| self.tendon(length_mm - l * self.cos_alpha) - self.capacity(p.0, l);
+        bisect(lo, hi, g)
+            .filter(|&l| l > 0.0)
+            .map(|l| [l])
+            .ok_or(SimError::NoEquilibrium { length_mm })
+    }
+
+    fn force_unit(&self) -> ForceUnit {
+        ForceUnit::Newton
+    }
+
+    fn state_names(&self) -> [&'static str; 1] {
+        ["fibre_length_mm"]
+    }
+
+    fn extra_names(&self) -> &'static [&'static str] {
+        &[
+            "fibre_velocity_mm_per_s",
+            "tendon_length_mm",
+            "force_length",
+        ]
+    }
+
+    fn extras(&self, p: &Activation, drive: Drive, y: &[f64; 1], out: &mut Vec<f64>) {
+        let l_mt = self.mtu_length(drive, y);
+        out.push(self.derivative(p, drive, y)[0]);
+        out.push(l_mt - y[0] * self.cos_alpha);
+        out.push(self.fl.force_length(y[0] / self.params.l_opt_mm).value);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::element::ForceVelocity;
+
+    fn model() -> TwoElement {
+        TwoElement::new(TwoElementParams::default()).unwrap()
+    }
+
+    #[test]
+    fn isometric_equilibrium_balances_forces() {
+        let m = model();
+        for act in [0.0, 0.2, 1.0] {
+            let y = m.equilibrium(&Activation(act), 65.0).unwrap();
+            let d = m.derivative(&Activation(act), Drive::Length { length_mm: 65.0 }, &y);
+            assert!(d[0].abs() < 1e-6, "act {act}: v = {}", d[0]);
+        }
+    }
+
+    #[test]
+    fn tetanic_plateau_equals_fmax_times_force_length_at_equilibrium() {
+        let m = model();
+        let y = m.equilibrium(&Activation(1.0), 70.0).unwrap();
+        let f = m.output_force(&Activation(1.0), Drive::Length { length_mm: 70.0 }, &y);
+        let fl = m.fl.force_length(y[0] / m.params.l_opt_mm).value;
+        let expect = m.params.f_max_n * fl * m.cos_alpha;
+        assert!((f - expect).abs() < 1e-9 * expect, "{f} vs {expect}");
+    }
+
+    #[test]
+    fn no_nan_or_negative_force_over_a_grid() {
+        let m = model();
+        for ia in 0..=10 {
+            let act = ia as f64 / 10.0;
+            for il in 0..=40 {
+                let l_mt = 45.0 + il as f64;
+                for il_ce in 1..=30 {
+                    let l_ce = il_ce as f64 * 2.0;
+                    let d =
+                        m.derivative(&Activation(act), Drive::Length { length_mm: l_mt }, &[l_ce]);
+                    let f = m.output_force(
+                        &Activation(act),
+                        Drive::Length { length_mm: l_mt },
+                        &[l_ce],
+                    );
+                    assert!(
+                        d[0].is_finite() && f.is_finite() && f >= 0.0,
+                        "act {act} L_MT {l_mt} L_CE {l_ce}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_finite_differences() {
+        let m = model();
+        for &(act, l_mt, l_ce) in &[
+            (1.0, 65.0, 37.0),
+            (0.3, 70.0, 40.0),
+            (0.05, 60.0, 33.0),
+            (0.6, 72.0, 44.0),
+        ] {
+            let drive = Drive::Length { length_mm: l_mt };
+            let p = Activation(act);
+            let j = m.jacobian(&p, drive, &[l_ce]).unwrap()[0][0];
+            let h = 1e-6;
+            let fd = (m.derivative(&p, drive, &[l_ce + h])[0]
+                - m.derivative(&p, drive, &[l_ce - h])[0])
+                / (2.0 * h);
+            assert!(
+                (j - fd).abs() < 1e-5 * fd.abs().max(1.0),
+                "act {act}: {j} vs {fd}"
+            );
+        }
+    }
+
+    #[test]
+    fn force_velocity_is_recovered_through_the_model() {
+        // for a given tendon force above capacity the fibre must lengthen, below it shorten
+        let m = model();
+        let y = [38.0];
+        let drive = Drive::Force {
+            force: 0.5 * m.params.f_max_n,
+        };
+        let v = m.derivative(&Activation(1.0), drive, &y)[0];
+        assert!(v < 0.0);
+        let r = m.fv.force_velocity(v / m.params.l_opt_mm).value;
+        assert!((r * m.capacity(1.0, 38.0) - 0.5).abs() < 1e-12);
+    }
+}

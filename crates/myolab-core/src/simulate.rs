@@ -1,0 +1,306 @@
+//! The simulation driver: activation signal + model + boundary + integrator → [`Trace`].
+
+use crate::activation::ActivationSignal;
+use crate::boundary::{Boundary, LeverMode, ServoLever};
+use crate::integrate::{finite_difference_jacobian, Integrator, OdeSystem, Stats};
+use crate::model::{Drive, MuscleModel};
+use crate::signal::{Excitation, LengthProgram};
+use crate::trace::Trace;
+use crate::{positive, SimError};
+
+/// Everything a simulation needs besides the model and the integrator.
+#[derive(Debug, Clone, Copy)]
+pub struct Protocol<'a> {
+    pub activation: &'a ActivationSignal,
+    /// The excitation behind the activation, written to the trace when given.
+    pub excitation: Option<&'a Excitation>,
+    pub boundary: &'a Boundary,
+    pub duration_s: f64,
+    pub output_rate_hz: f64,
+}
+
+/// A finished simulation.
+#[derive(Debug, Clone)]
+pub struct Simulated {
+    pub trace: Trace,
+    pub stats: Stats,
+    /// Times (s) at which the servo lever changed phase.
+    pub lever_switches_s: Vec<f64>,
+}
+
+/// Where the drive of the current interval comes from.
+#[derive(Clone, Copy)]
+enum DriveSource<'a> {
+    Program(&'a LengthProgram),
+    Fixed(Drive),
+}
+
+impl DriveSource<'_> {
+    #[inline]
+    fn at(&self, t: f64) -> Drive {
+        match self {
+            DriveSource::Program(p) => Drive::Length {
+                length_mm: p.eval(t).0,
+            },
+            DriveSource::Fixed(d) => *d,
+        }
+    }
+}
+
+/// The model under its inputs as an ODE. Activation-dependent terms are cached for the
+/// last time asked (the stages of RK4 and the Newton iterations of SDIRK repeat times).
+struct MuscleOde<'a, const N: usize, M: MuscleModel<N>> {
+    model: &'a M,
+    activation: &'a ActivationSignal,
+    drive: DriveSource<'a>,
+    cached: Option<(f64, M::AtActivation)>,
+}
+
+impl<const N: usize, M: MuscleModel<N>> MuscleOde<'_, N, M> {
+    #[inline]
+    fn at(&mut self, t: f64) -> M::AtActivation {
+        match self.cached {
+            Some((tc, p)) if tc == t => p,
+            _ => {
+                let p = self.model.at_activation(self.activation.value(t));
+                self.cached = Some((t, p));
+                p
+            }
+        }
+    }
+}
+
+impl<const N: usize, M: MuscleModel<N>> OdeSystem<N> for MuscleOde<'_, N, M> {
+    #[inline]
+    fn rhs(&mut self, t: f64, y: &[f64; N]) -> [f64; N] {
+        let p = self.at(t);
+        self.model.derivative(&p, self.drive.at(t), y)
+    }
+    fn jacobian(&mut self, t: f64, y: &[f64; N]) -> [[f64; N]; N] {
+        let p = self.at(t);
+        match self.model.jacobian(&p, self.drive.at(t), y) {
+            Some(j) => j,
+            None => finite_difference_jacobian(self, t, y),
+        }
+    }
+}
+
+/// Run one simulation. The initial state is the model's equilibrium at the initial length
+/// and activation. Output rows are written at `k / output_rate_hz` for `k = 0 …` up to and
+/// including `duration_s`.
+pub fn simulate<const N: usize, M: MuscleModel<N>, I: Integrator<N>>(
+    model: &M,
+    integrator: &mut I,
+    protocol: &Protocol<'_>,
+) -> Result<Simulated, SimError> {
+    positive("duration_s", protocol.duration_s)?;
+    positive("output_rate_hz", protocol.output_rate_hz)?;
+    let dt = 1.0 / protocol.output_rate_hz;
+    let n_out = (protocol.duration_s * protocol.output_rate_hz + 1e-9).floor() as usize + 1;
+
+    let unit = model.force_unit().suffix();
+    let mut names: Vec<String> = vec![
+        "time_s".into(),
+        "length_mm".into(),
+        "velocity_mm_per_s".into(),
+        format!("force_{unit}"),
+        "activation".into(),
+    ];
+    if protocol.excitation.is_some() {
+        names.push("excitation".into());
+    }
+    let lever = match protocol.boundary {
+        Boundary::Isotonic(l) => Some(*l),
+        Boundary::LengthControlled(_) => None,
+    };
+    if lever.is_some() {
+        names.push("lever_yielding".into());
+    }
+    names.extend(model.state_names().iter().map(|s| s.to_string()));
+    names.extend(model.extra_names().iter().map(|s| s.to_string()));
+    let mut trace = Trace::with_capacity(names, n_out);
+
+    let a0 = protocol.activation.value(0.0);
+    let mut y = model.equilibrium(
+        &model.at_activation(a0),
+        protocol.boundary.initial_length_mm(),
+    )?;
+    let mut mode = LeverMode::Holding;
+    let mut switches = Vec::new();
+    let mut ode = MuscleOde {
+        model,
+        activation: protocol.activation,
+        drive: match protocol.boundary {
+            Boundary::LengthControlled(p) => DriveSource::Program(p),
+            Boundary::Isotonic(l) => DriveSource::Fixed(l.drive(mode)),
+        },
+        cached: None,
+    };
+    let mut row = Vec::with_capacity(trace.names().len());
+
+    if let Some(l) = lever {
+        if lever_wants_switch(model, &mut ode, &l, mode, 0.0, &y) {
+            mode = LeverMode::Yielding;
+            ode.drive = DriveSource::Fixed(l.drive(mode));
+            switches.push(0.0);
+        }
+    }
+    write_row(
+        model,
+        &mut ode,
+        protocol,
+        lever.map(|_| mode),
+        0.0,
+        &y,
+        &mut row,
+    );
+    trace.push_row(&row);
+
+    for k in 1..n_out {
+        let t0 = (k - 1) as f64 * dt;
+        let t1 = k as f64 * dt;
+        match lever {
+            None => integrator.advance(&mut ode, t0, t1, &mut y)?,
+            Some(l) => advance_with_lever(
+                model,
+                integrator,
+                &mut ode,
+                &l,
+                &mut mode,
+                t0,
+                t1,
+                &mut y,
+                &mut switches,
+            )?,
+        }
+        write_row(
+            model,
+            &mut ode,
+            protocol,
+            lever.map(|_| mode),
+            t1,
+            &y,
+            &mut row,
+        );
+        trace.push_row(&row);
+    }
+    Ok(Simulated {
+        trace,
+        stats: integrator.stats(),
+        lever_switches_s: switches,
+    })
+}
+
+fn lever_wants_switch<const N: usize, M: MuscleModel<N>>(
+    model: &M,
+    ode: &mut MuscleOde<'_, N, M>,
+    lever: &ServoLever,
+    mode: LeverMode,
+    t: f64,
+    y: &[f64; N],
+) -> bool {
+    let p = ode.at(t);
+    let drive = lever.drive(mode);
+    let force = model.output_force(&p, drive, y);
+    let length = model.mtu_length(drive, y);
+    let v_ce = model.derivative(&p, drive, y)[0];
+    lever.wants_switch(mode, force, length, v_ce)
+}
+
+/// Advance over `[t0, t1]` under the lever, locating phase changes by bisection.
+#[allow(clippy::too_many_arguments)]
+fn advance_with_lever<const N: usize, M: MuscleModel<N>, I: Integrator<N>>(
+    model: &M,
+    integrator: &mut I,
+    ode: &mut MuscleOde<'_, N, M>,
+    lever: &ServoLever,
+    mode: &mut LeverMode,
+    t0: f64,
+    t1: f64,
+    y: &mut [f64; N],
+    switches: &mut Vec<f64>,
+) -> Result<(), SimError> {
+    const MAX_SWITCHES_PER_INTERVAL: usize = 4;
+    let mut start = t0;
+    for _ in 0..MAX_SWITCHES_PER_INTERVAL {
+        let y_start = *y;
+        integrator.advance(ode, start, t1, y)?;
+        if !lever_wants_switch(model, ode, lever, *mode, t1, y) {
+            return Ok(());
+        }
+        // bisection for the first time in (start, t1] at which the lever switches
+        let (mut lo, mut hi) = (start, t1);
+        let mut y_hi = *y;
+        for _ in 0..20 {
+            let mid = 0.5 * (lo + hi);
+            let mut y_mid = y_start;
+            integrator.advance(ode, start, mid, &mut y_mid)?;
+            if lever_wants_switch(model, ode, lever, *mode, mid, &y_mid) {
+                hi = mid;
+                y_hi = y_mid;
+            } else {
+                lo = mid;
+            }
+        }
+        *y = y_hi;
+        *mode = match *mode {
+            LeverMode::Holding => LeverMode::Yielding,
+            LeverMode::Yielding => LeverMode::Holding,
+        };
+        ode.drive = DriveSource::Fixed(lever.drive(*mode));
+        ode.cached = None;
+        switches.push(hi);
+        if hi >= t1 {
+            return Ok(());
+        }
+        start = hi;
+    }
+    integrator.advance(ode, start, t1, y)
+}
+
+fn write_row<const N: usize, M: MuscleModel<N>>(
+    model: &M,
+    ode: &mut MuscleOde<'_, N, M>,
+    protocol: &Protocol<'_>,
+    lever_mode: Option<LeverMode>,
+    t: f64,
+    y: &[f64; N],
+    row: &mut Vec<f64>,
+) {
+    row.clear();
+    let act = protocol.activation.value(t);
+    let p = ode.at(t);
+    let (drive, velocity) = match (ode.drive, protocol.boundary) {
+        (DriveSource::Program(prog), _) => {
+            let (l, v) = prog.eval(t);
+            (Drive::Length { length_mm: l }, v)
+        }
+        (DriveSource::Fixed(d @ Drive::Length { .. }), _) => (d, 0.0),
+        (DriveSource::Fixed(d @ Drive::Force { .. }), _) => {
+            let eps = 1e-7;
+            let dy = model.derivative(&p, d, y);
+            let mut y2 = *y;
+            for i in 0..N {
+                y2[i] += eps * dy[i];
+            }
+            // dL_MT/dt along the flow under constant force
+            (d, (model.mtu_length(d, &y2) - model.mtu_length(d, y)) / eps)
+        }
+    };
+    row.push(t);
+    row.push(model.mtu_length(drive, y));
+    row.push(velocity);
+    row.push(model.output_force(&p, drive, y));
+    row.push(act);
+    if let Some(e) = protocol.excitation {
+        row.push(e.value(t));
+    }
+    if let Some(m) = lever_mode {
+        row.push(if m == LeverMode::Yielding { 1.0 } else { 0.0 });
+    }
+    row.extend_from_slice(y);
+    model.extras(&p, drive, y, row);
+}
+
+#[cfg(test)]
+mod tests;
