@@ -61,7 +61,7 @@ impl ServoLever {
     pub fn new(set_length_mm: f64, threshold_force: f64) -> Result<Self, ParamError> {
         Ok(Self {
             set_length_mm: finite("set_length_mm", set_length_mm)?,
-            threshold_force: non_negative("threshold_force", threshold_force)?,
+            threshold_force: non_negative("threshold_force_mn", threshold_force)?,
         })
     }
 

@@ -55,7 +55,7 @@ impl HillForceVelocity {
         f_ecc: f64,
         ecc_slope_ratio: f64,
     ) -> Result<Self, ParamError> {
-        positive("v_max", v_max)?;
+        positive("v_max_lopt_per_s", v_max)?;
         positive("fv_curvature", curvature)?;
         positive("fv_ecc_slope_ratio", ecc_slope_ratio)?;
         if !(f_ecc.is_finite() && f_ecc > 1.0) {
@@ -198,8 +198,8 @@ impl BluemelForceVelocity {
         v_max_scale: f64,
         v_max_neg: f64,
     ) -> Result<Self, ParamError> {
-        positive("fv_gompertz_a", gompertz_a)?;
-        crate::finite("fv_gompertz_b", gompertz_b)?;
+        positive("gompertz_a", gompertz_a)?;
+        crate::finite("gompertz_b", gompertz_b)?;
         positive("c_pos", c_pos)?;
         if !(c_neg.is_finite() && c_neg < -1.0) {
             return Err(ParamError::new(
@@ -208,8 +208,8 @@ impl BluemelForceVelocity {
                 "must be < -1 (eq. 13 is unbounded for lengthening otherwise)",
             ));
         }
-        positive("v_max_scale_mm_s", v_max_scale)?;
-        positive("v_max_neg_mm_s", v_max_neg)?;
+        positive("v_max_scale_mm_per_s", v_max_scale)?;
+        positive("v_max_neg_mm_per_s", v_max_neg)?;
         Ok(Self {
             gompertz_a,
             gompertz_b,

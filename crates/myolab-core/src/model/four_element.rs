@@ -85,6 +85,7 @@ impl FourElement {
         let p = params;
         positive("f_max_mn", p.f_max_mn)?;
         positive("mass_mg", p.mass_mg)?;
+        crate::non_negative("k1_un", p.k1_un)?;
         Ok(Self {
             fl: BluemelForceLength::new(p.curv_omega)?,
             fv: BluemelForceVelocity::new(

@@ -57,7 +57,7 @@ impl LengthProgram {
         Ok(Self::Ramp {
             start_mm: finite("start_mm", start_mm)?,
             end_mm: finite("end_mm", end_mm)?,
-            speed_mm_s: positive("speed_mm_s", speed_mm_s)?,
+            speed_mm_s: positive("speed_mm_per_s", speed_mm_s)?,
             start_s: non_negative("start_s", start_s)?,
         })
     }

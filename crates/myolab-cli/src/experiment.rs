@@ -1,0 +1,562 @@
+//! Experiment files: the TOML schema, and its translation into core types.
+//!
+//! Every table refuses unknown keys, so a misspelt key or a quantity without its unit
+//! (`amplitude` instead of `amplitude_mm`) is an error that names the key, its line and the
+//! keys that are accepted. Values are checked by the core's constructors; their errors are
+//! mapped back to the table and key they came from ([`ConfigError`]).
+
+use myolab_core::activation::{ActivationDynamics, ActivationSignal, FirstOrder, LowPass};
+use myolab_core::boundary::{Boundary, ServoLever};
+use myolab_core::model::presets;
+use myolab_core::model::{FourElement, FourElementParams, TwoElement, TwoElementParams};
+use myolab_core::signal::length::BandLimitedNoise;
+use myolab_core::signal::{Excitation, LengthProgram, SpikeTrain};
+use myolab_core::ParamError;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    #[serde(default)]
+    pub name: Option<String>,
+    pub duration_s: f64,
+    #[serde(default = "default_rate")]
+    pub output_rate_hz: f64,
+    pub model: ModelCfg,
+    #[serde(default)]
+    pub stimulus: Option<StimulusCfg>,
+    pub activation: ActivationCfg,
+    pub boundary: BoundaryCfg,
+    #[serde(default)]
+    pub integrator: Option<IntegratorCfg>,
+}
+
+fn default_rate() -> f64 {
+    1000.0
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    TwoElement,
+    FourElement,
+    FourElementMassless,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelCfg {
+    pub kind: ModelKind,
+    #[serde(default)]
+    pub preset: Option<String>,
+    #[serde(default)]
+    pub parameters: Option<toml::Table>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum StimulusCfg {
+    ConstantRate {
+        rate_hz: f64,
+        start_s: f64,
+        stop_s: f64,
+        #[serde(default)]
+        pulse_width_s: Option<f64>,
+    },
+    RandomInterval {
+        rate_hz: f64,
+        cv: f64,
+        start_s: f64,
+        stop_s: f64,
+        seed: u64,
+        #[serde(default)]
+        pulse_width_s: Option<f64>,
+    },
+    List {
+        times_s: Vec<f64>,
+        #[serde(default)]
+        pulse_width_s: Option<f64>,
+    },
+    File {
+        path: PathBuf,
+        #[serde(default)]
+        pulse_width_s: Option<f64>,
+    },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ActivationCfg {
+    /// Blümel et al. eqs. 3-4: give `tau_s`, or `filter` (for `filter_dt_s`, default 1 ms).
+    LowPass {
+        #[serde(default)]
+        tau_s: Option<f64>,
+        #[serde(default)]
+        filter: Option<f64>,
+        #[serde(default)]
+        filter_dt_s: Option<f64>,
+        scaling: f64,
+        #[serde(default)]
+        initial: f64,
+    },
+    FirstOrder {
+        tau_act_s: f64,
+        tau_deact_s: f64,
+        #[serde(default = "one")]
+        scaling: f64,
+        #[serde(default)]
+        initial: f64,
+    },
+    Prescribed {
+        path: PathBuf,
+        #[serde(default)]
+        column: Option<String>,
+    },
+    Constant {
+        value: f64,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum BoundaryCfg {
+    Isometric {
+        length_mm: f64,
+    },
+    LengthControlled {
+        length: LengthCfg,
+    },
+    Isotonic {
+        set_length_mm: f64,
+        #[serde(default)]
+        threshold_force_mn: Option<f64>,
+        #[serde(default)]
+        threshold_force_n: Option<f64>,
+    },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LengthCfg {
+    Constant {
+        length_mm: f64,
+    },
+    Ramp {
+        start_mm: f64,
+        end_mm: f64,
+        speed_mm_per_s: f64,
+        #[serde(default)]
+        start_s: f64,
+    },
+    Sine {
+        operating_mm: f64,
+        amplitude_mm: f64,
+        frequency_hz: f64,
+        cycles: f64,
+        #[serde(default)]
+        phase_deg: f64,
+        #[serde(default)]
+        start_s: f64,
+    },
+    BandLimited {
+        operating_mm: f64,
+        peak_mm: f64,
+        bandwidth_hz: f64,
+        duration_s: f64,
+        seed: u64,
+        #[serde(default)]
+        start_s: f64,
+    },
+    File {
+        path: PathBuf,
+        #[serde(default)]
+        column: Option<String>,
+    },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum IntegratorCfg {
+    Rk4 {
+        step_s: f64,
+    },
+    Heun {
+        step_s: f64,
+    },
+    DormandPrince {
+        #[serde(default = "default_rtol")]
+        rtol: f64,
+        #[serde(default = "default_atol")]
+        atol: f64,
+        #[serde(default)]
+        max_step_s: Option<f64>,
+    },
+    Sdirk2 {
+        step_s: f64,
+        #[serde(default = "default_newton_tol")]
+        newton_tol: f64,
+    },
+}
+
+fn default_rtol() -> f64 {
+    1e-6
+}
+fn default_atol() -> f64 {
+    1e-9
+}
+fn default_newton_tol() -> f64 {
+    1e-10
+}
+
+/// A value refused after parsing, with the table and key it came from. Carried inside
+/// `anyhow::Error`; `main` downcasts it to point at the line of the key.
+#[derive(Debug)]
+pub struct ConfigError {
+    pub table: String,
+    pub key: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.message)
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+impl ConfigError {
+    fn param(table: &str, e: ParamError) -> Self {
+        Self {
+            table: table.into(),
+            key: e.field.into(),
+            message: e.to_string(),
+        }
+    }
+    fn new(table: &str, key: &str, message: impl Into<String>) -> Self {
+        Self {
+            table: table.into(),
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// `map_err` helper: a core parameter error from table `table`.
+fn cfg(table: &'static str) -> impl Fn(ParamError) -> ConfigError {
+    move |e| ConfigError::param(table, e)
+}
+
+/// The model, built.
+#[derive(Debug, Clone)]
+pub enum BuiltModel {
+    Two(TwoElement),
+    Four(FourElement),
+    FourMassless(myolab_core::model::FourElementMassless),
+}
+
+impl ModelCfg {
+    pub fn build(&self) -> Result<BuiltModel, ConfigError> {
+        match self.kind {
+            ModelKind::TwoElement => {
+                let base = match self.preset.as_deref() {
+                    None | Some("cat_soleus") => presets::cat_soleus(),
+                    Some(other) => {
+                        return Err(ConfigError::new(
+                            "model",
+                            "preset",
+                            format!("unknown preset `{other}` for two_element (known: cat_soleus)"),
+                        ))
+                    }
+                };
+                let p: TwoElementParams = overlay(base, self.parameters.as_ref())?;
+                TwoElement::new(p)
+                    .map(BuiltModel::Two)
+                    .map_err(|e| ConfigError::param("model.parameters", e))
+            }
+            ModelKind::FourElement | ModelKind::FourElementMassless => {
+                let base = match self.preset.as_deref() {
+                    None => presets::stick_insect('A').expect("A"),
+                    Some(name) => name
+                        .strip_prefix("stick_insect_")
+                        .filter(|m| m.len() == 1)
+                        .and_then(|m| presets::stick_insect(m.chars().next()?))
+                        .ok_or_else(|| ConfigError::new("model", "preset", format!("unknown preset `{name}` (known: stick_insect_A … stick_insect_I)")))?,
+                };
+                let p: FourElementParams = overlay(base, self.parameters.as_ref())?;
+                let m =
+                    FourElement::new(p).map_err(|e| ConfigError::param("model.parameters", e))?;
+                Ok(if self.kind == ModelKind::FourElement {
+                    BuiltModel::Four(m)
+                } else {
+                    BuiltModel::FourMassless(m.massless())
+                })
+            }
+        }
+    }
+}
+
+/// Apply the `[model.parameters]` overrides to a preset, refusing unknown names.
+fn overlay<T: serde::Serialize + serde::de::DeserializeOwned>(
+    base: T,
+    over: Option<&toml::Table>,
+) -> Result<T, ConfigError> {
+    let Some(over) = over else { return Ok(base) };
+    let mut table = toml::Table::try_from(&base).expect("parameter structs serialise");
+    for (k, v) in over {
+        if !table.contains_key(k) {
+            let mut known: Vec<_> = table.keys().cloned().collect();
+            known.sort();
+            return Err(ConfigError::new(
+                "model.parameters",
+                k,
+                format!("unknown parameter `{k}`; known: {}", known.join(", ")),
+            ));
+        }
+        let v = match v {
+            toml::Value::Integer(i) => toml::Value::Float(*i as f64),
+            toml::Value::Float(_) => v.clone(),
+            other => {
+                return Err(ConfigError::new(
+                    "model.parameters",
+                    k,
+                    format!("`{k}` must be a number, found {}", other.type_str()),
+                ))
+            }
+        };
+        table.insert(k.clone(), v);
+    }
+    T::deserialize(toml::Value::Table(table))
+        .map_err(|e| ConfigError::new("model.parameters", "", e.to_string()))
+}
+
+/// Inputs read from files are resolved relative to the experiment file.
+pub struct Inputs {
+    pub spikes: Option<SpikeTrain>,
+    pub excitation: Option<Excitation>,
+    pub activation: ActivationSignal,
+    pub boundary: Boundary,
+}
+
+pub fn resolve(base: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
+}
+
+impl Experiment {
+    /// Build stimulus, activation and boundary. `dir` is the experiment file's directory;
+    /// `force_unit_is_newton` converts the lever threshold to the model's unit.
+    pub fn inputs(&self, dir: &Path, force_unit_is_newton: bool) -> anyhow::Result<Inputs> {
+        let grid = 1.0 / self.output_rate_hz;
+        let spikes = match &self.stimulus {
+            None => None,
+            Some(s) => Some(match s {
+                StimulusCfg::ConstantRate {
+                    rate_hz,
+                    start_s,
+                    stop_s,
+                    pulse_width_s,
+                } => (
+                    SpikeTrain::constant_rate(*rate_hz, *start_s, *stop_s)
+                        .map_err(cfg("stimulus"))?,
+                    *pulse_width_s,
+                ),
+                StimulusCfg::RandomInterval {
+                    rate_hz,
+                    cv,
+                    start_s,
+                    stop_s,
+                    seed,
+                    pulse_width_s,
+                } => (
+                    SpikeTrain::random_interval(*rate_hz, *cv, *start_s, *stop_s, *seed)
+                        .map_err(cfg("stimulus"))?,
+                    *pulse_width_s,
+                ),
+                StimulusCfg::List {
+                    times_s,
+                    pulse_width_s,
+                } => (
+                    SpikeTrain::from_times(times_s.clone())
+                        .map_err(|e| ConfigError::new("stimulus", "times_s", e.to_string()))?,
+                    *pulse_width_s,
+                ),
+                StimulusCfg::File {
+                    path,
+                    pulse_width_s,
+                } => {
+                    let p = resolve(dir, path);
+                    let times = myolab_io::columns::read_spike_times(&p)?;
+                    (
+                        SpikeTrain::from_times(times)
+                            .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
+                        *pulse_width_s,
+                    )
+                }
+            }),
+        };
+        let excitation = match &spikes {
+            Some((t, w)) => {
+                Some(Excitation::from_spikes(t, w.unwrap_or(1e-3), grid).map_err(cfg("stimulus"))?)
+            }
+            None => None,
+        };
+        let needs_excitation = |kind: &str| -> Result<&Excitation, ConfigError> {
+            excitation.as_ref().ok_or_else(|| {
+                ConfigError::new(
+                    "activation",
+                    "kind",
+                    format!("`{kind}` activation needs a [stimulus] table"),
+                )
+            })
+        };
+        let activation = match &self.activation {
+            ActivationCfg::LowPass {
+                tau_s,
+                filter,
+                filter_dt_s,
+                scaling,
+                initial,
+            } => {
+                let lp = match (tau_s, filter) {
+                    (Some(t), None) => LowPass::new(*t, *scaling),
+                    (None, Some(f)) => {
+                        LowPass::from_filter(*f, filter_dt_s.unwrap_or(1e-3), *scaling)
+                    }
+                    _ => {
+                        return Err(ConfigError::new(
+                            "activation",
+                            "tau_s",
+                            "give exactly one of `tau_s` and `filter`",
+                        )
+                        .into())
+                    }
+                }
+                .map_err(cfg("activation"))?;
+                lp.respond(needs_excitation("low_pass")?, *initial)
+            }
+            ActivationCfg::FirstOrder {
+                tau_act_s,
+                tau_deact_s,
+                scaling,
+                initial,
+            } => {
+                let fo = FirstOrder::new(*tau_act_s, *tau_deact_s, *scaling)
+                    .map_err(cfg("activation"))?;
+                fo.respond(needs_excitation("first_order")?, *initial)
+            }
+            ActivationCfg::Prescribed { path, column } => {
+                let p = resolve(dir, path);
+                let (t, a) = myolab_io::columns::read_time_series(&p, column.as_deref())?;
+                ActivationSignal::prescribed(t, a)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+            }
+            ActivationCfg::Constant { value } => {
+                if !(value.is_finite() && *value >= 0.0) {
+                    let msg = format!("parameter `value` = {value}: must be finite and >= 0");
+                    return Err(ConfigError::new("activation", "value", msg).into());
+                }
+                ActivationSignal::prescribed(vec![0.0, 1.0], vec![*value, *value]).expect("valid")
+            }
+        };
+        let boundary = match &self.boundary {
+            BoundaryCfg::Isometric { length_mm } => {
+                Boundary::isometric(*length_mm).map_err(cfg("boundary"))?
+            }
+            BoundaryCfg::LengthControlled { length } => Boundary::LengthControlled(match length {
+                LengthCfg::Constant { length_mm } => {
+                    LengthProgram::constant(*length_mm).map_err(cfg("boundary.length"))?
+                }
+                LengthCfg::Ramp {
+                    start_mm,
+                    end_mm,
+                    speed_mm_per_s,
+                    start_s,
+                } => LengthProgram::ramp(*start_mm, *end_mm, *speed_mm_per_s, *start_s)
+                    .map_err(cfg("boundary.length"))?,
+                LengthCfg::Sine {
+                    operating_mm,
+                    amplitude_mm,
+                    frequency_hz,
+                    cycles,
+                    phase_deg,
+                    start_s,
+                } => LengthProgram::sine(
+                    *operating_mm,
+                    *amplitude_mm,
+                    *frequency_hz,
+                    *cycles,
+                    phase_deg.to_radians(),
+                    *start_s,
+                )
+                .map_err(cfg("boundary.length"))?,
+                LengthCfg::BandLimited {
+                    operating_mm,
+                    peak_mm,
+                    bandwidth_hz,
+                    duration_s,
+                    seed,
+                    start_s,
+                } => LengthProgram::BandLimited(
+                    BandLimitedNoise::new(
+                        *operating_mm,
+                        *peak_mm,
+                        *bandwidth_hz,
+                        *duration_s,
+                        *seed,
+                        *start_s,
+                    )
+                    .map_err(cfg("boundary.length"))?,
+                ),
+                LengthCfg::File { path, column } => {
+                    let p = resolve(dir, path);
+                    let (t, l) = myolab_io::columns::read_time_series(&p, column.as_deref())?;
+                    LengthProgram::sampled(t, l)
+                        .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+                }
+            }),
+            BoundaryCfg::Isotonic {
+                set_length_mm,
+                threshold_force_mn,
+                threshold_force_n,
+            } => {
+                let th = match (threshold_force_mn, threshold_force_n) {
+                    (Some(mn), None) => {
+                        if force_unit_is_newton {
+                            mn * 1e-3
+                        } else {
+                            *mn
+                        }
+                    }
+                    (None, Some(n)) => {
+                        if force_unit_is_newton {
+                            *n
+                        } else {
+                            n * 1e3
+                        }
+                    }
+                    _ => {
+                        let msg =
+                            "give exactly one of `threshold_force_mn` and `threshold_force_n`";
+                        return Err(ConfigError::new("boundary", "threshold_force_mn", msg).into());
+                    }
+                };
+                Boundary::Isotonic(ServoLever::new(*set_length_mm, th).map_err(cfg("boundary"))?)
+            }
+        };
+        Ok(Inputs {
+            spikes: spikes.map(|s| s.0),
+            excitation,
+            activation,
+            boundary,
+        })
+    }
+}

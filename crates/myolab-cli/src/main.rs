@@ -1,0 +1,147 @@
+//! `myolab`: build, simulate, fit and validate Hill-type muscle models.
+
+mod demo;
+mod experiment;
+mod locate;
+mod models_cmd;
+mod plot;
+mod run;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(
+    name = "myolab",
+    version,
+    about = "Hill-type muscle models: simulate, fit, validate"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate one experiment file and write its trace.
+    Simulate {
+        /// Experiment file (TOML); see examples/.
+        experiment: PathBuf,
+        /// Output trace (CSV, columns with units in their names).
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write an SVG figure of force, length and activation.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Print a machine-readable summary on standard output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List every model, its parameters, units, defaults and sources.
+    Models {
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run both seed models under the papers' protocols and write traces and figures.
+    Demo {
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = dispatch(cli) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Simulate {
+            experiment,
+            out,
+            plot,
+            json,
+        } => simulate_cmd(&experiment, &out, plot.as_deref(), json),
+        Command::Models { json } => models_cmd::print(json),
+        Command::Demo { out, json } => demo::run(&out, json),
+    }
+}
+
+/// Read and parse an experiment file; errors name the file and line.
+pub fn load_experiment(path: &Path) -> Result<(experiment::Experiment, String)> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let exp = parse_experiment(path, &text)?;
+    Ok((exp, text))
+}
+
+pub fn parse_experiment(path: &Path, text: &str) -> Result<experiment::Experiment> {
+    toml::from_str(text).map_err(|e| {
+        let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
+        let (line, col, key) = locate::refine(text, line, col, e.message());
+        let key = key.map_or(String::new(), |k| format!("`{k}`: "));
+        anyhow::anyhow!("{}:{line}:{col}: {key}{}", path.display(), e.message())
+    })
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, col)
+}
+
+/// Turn a [`experiment::ConfigError`] inside `e` into `file:line: [table] key: message`.
+pub fn locate_error(path: &Path, text: &str, e: anyhow::Error) -> anyhow::Error {
+    match e.downcast_ref::<experiment::ConfigError>() {
+        Some(c) => {
+            let line =
+                locate::key_line(text, &c.table, &c.key).map_or(String::new(), |l| format!("{l}:"));
+            let table = if c.table.is_empty() {
+                String::new()
+            } else {
+                format!("[{}] ", c.table)
+            };
+            let key = if c.key.is_empty() {
+                String::new()
+            } else {
+                format!("`{}`: ", c.key)
+            };
+            anyhow::anyhow!("{}:{line} {table}{key}{}", path.display(), c.message)
+        }
+        None => e,
+    }
+}
+
+fn simulate_cmd(path: &Path, out: &Path, plot_path: Option<&Path>, json: bool) -> Result<()> {
+    let (exp, text) = load_experiment(path)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let result = run::run_experiment(&exp, dir).map_err(|e| locate_error(path, &text, e))?;
+    myolab_io::trace_csv::write_trace_csv(out, &result.sim.trace)?;
+    if let Some(p) = plot_path {
+        let fig = plot::trace_figure(&result.summary.name, &result.sim.trace, &result.spikes);
+        myolab_io::atomic::write_string_atomic(p, &fig.to_svg())?;
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&result.summary)?);
+    } else {
+        let s = &result.summary;
+        println!(
+            "{}: {} samples, peak {} = {:.4} at {:.3} s, {} integrator steps -> {}",
+            s.name,
+            s.samples,
+            s.force_column,
+            s.peak_force,
+            s.peak_force_time_s,
+            s.stats.steps,
+            out.display()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,181 @@
+//! Running an experiment: model × integrator dispatch, and the summary.
+
+use crate::experiment::{BuiltModel, Experiment, IntegratorCfg, ModelKind};
+use anyhow::Result;
+use myolab_core::integrate::{DormandPrince, Heun, Integrator, Rk4, Sdirk2, Stats};
+use myolab_core::model::MuscleModel;
+use myolab_core::simulate::{simulate, Protocol, Simulated};
+use myolab_core::ParamError;
+use serde::Serialize;
+use std::path::Path;
+
+/// The default integrator of each model when the file names none: RK4 at 0.1 ms for the
+/// two-element and massless models (RK4 at 1 ms is unstable on large fast perturbations,
+/// see BENCHMARKS.md), SDIRK2 at the paper's 1 ms for the stiff mass-damper model.
+pub fn default_integrator(kind: ModelKind) -> IntegratorCfg {
+    match kind {
+        ModelKind::TwoElement | ModelKind::FourElementMassless => {
+            IntegratorCfg::Rk4 { step_s: 1e-4 }
+        }
+        ModelKind::FourElement => IntegratorCfg::Sdirk2 {
+            step_s: 1e-3,
+            newton_tol: 1e-10,
+        },
+    }
+}
+
+/// Everything a run produced.
+pub struct RunOutput {
+    pub sim: Simulated,
+    pub spikes: Vec<f64>,
+    pub summary: Summary,
+}
+
+#[derive(Debug, Serialize)]
+pub struct Summary {
+    pub name: String,
+    pub model: String,
+    pub integrator: String,
+    pub duration_s: f64,
+    pub samples: usize,
+    pub force_column: String,
+    pub peak_force: f64,
+    pub peak_force_time_s: f64,
+    pub final_state: serde_json::Map<String, serde_json::Value>,
+    pub stats: Stats,
+    pub stimulus_count: usize,
+    pub lever_switches_s: Vec<f64>,
+}
+
+fn integrate_with<const N: usize, M: MuscleModel<N>>(
+    m: &M,
+    cfg: &IntegratorCfg,
+    proto: &Protocol<'_>,
+) -> Result<Simulated>
+where
+    Rk4: Integrator<N>,
+{
+    fn go<const N: usize, M: MuscleModel<N>, I: Integrator<N>>(
+        m: &M,
+        mut i: I,
+        p: &Protocol<'_>,
+    ) -> Result<Simulated> {
+        simulate(m, &mut i, p).map_err(|e| match e {
+            myolab_core::SimError::Param(pe) => param_to_config(pe),
+            other => other.into(),
+        })
+    }
+    let c = |t: &'static str| {
+        move |e: ParamError| {
+            anyhow::Error::from(crate::experiment::ConfigError {
+                table: t.into(),
+                key: e.field.into(),
+                message: e.to_string(),
+            })
+        }
+    };
+    match *cfg {
+        IntegratorCfg::Rk4 { step_s } => go(m, Rk4::new(step_s).map_err(c("integrator"))?, proto),
+        IntegratorCfg::Heun { step_s } => go(m, Heun::new(step_s).map_err(c("integrator"))?, proto),
+        IntegratorCfg::DormandPrince {
+            rtol,
+            atol,
+            max_step_s,
+        } => {
+            let h = max_step_s.unwrap_or(1.0 / proto.output_rate_hz);
+            go(
+                m,
+                DormandPrince::new(rtol, atol, h).map_err(c("integrator"))?,
+                proto,
+            )
+        }
+        IntegratorCfg::Sdirk2 { step_s, newton_tol } => go(
+            m,
+            Sdirk2::new(step_s, newton_tol).map_err(c("integrator"))?,
+            proto,
+        ),
+    }
+}
+
+fn param_to_config(e: ParamError) -> anyhow::Error {
+    crate::experiment::ConfigError {
+        table: String::new(),
+        key: e.field.into(),
+        message: e.to_string(),
+    }
+    .into()
+}
+
+/// Parse, build and run an experiment held in `text`; `dir` resolves relative paths.
+pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
+    for (key, v) in [
+        ("duration_s", exp.duration_s),
+        ("output_rate_hz", exp.output_rate_hz),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(param_to_config(ParamError::new(
+                key,
+                v,
+                "must be finite and > 0",
+            )));
+        }
+    }
+    let model = exp.model.build()?;
+    let newton = matches!(model, BuiltModel::Two(_));
+    let inputs = exp.inputs(dir, newton)?;
+    let proto = Protocol {
+        activation: &inputs.activation,
+        excitation: inputs.excitation.as_ref(),
+        boundary: &inputs.boundary,
+        duration_s: exp.duration_s,
+        output_rate_hz: exp.output_rate_hz,
+    };
+    let icfg = exp
+        .integrator
+        .clone()
+        .unwrap_or_else(|| default_integrator(exp.model.kind));
+    let sim = match &model {
+        BuiltModel::Two(m) => integrate_with(m, &icfg, &proto)?,
+        BuiltModel::Four(m) => integrate_with(m, &icfg, &proto)?,
+        BuiltModel::FourMassless(m) => integrate_with(m, &icfg, &proto)?,
+    };
+    let (force_column, force) = sim
+        .trace
+        .column_starting("force_")
+        .expect("every trace has a force column");
+    let (imax, &fmax) =
+        force.iter().enumerate().fold(
+            (0, &f64::NEG_INFINITY),
+            |best, x| if x.1 > best.1 { x } else { best },
+        );
+    let time = sim.trace.column("time_s").expect("time column");
+    let mut final_state = serde_json::Map::new();
+    for (name, col) in sim.trace.names().iter().zip(sim.trace.columns()) {
+        final_state.insert(
+            name.clone(),
+            serde_json::json!(col.last().copied().unwrap_or(f64::NAN)),
+        );
+    }
+    let summary = Summary {
+        name: exp.name.clone().unwrap_or_else(|| "experiment".into()),
+        model: format!("{:?}", exp.model.kind).to_lowercase(),
+        integrator: format!("{icfg:?}"),
+        duration_s: exp.duration_s,
+        samples: sim.trace.len(),
+        force_column: force_column.to_string(),
+        peak_force: fmax,
+        peak_force_time_s: time[imax],
+        final_state,
+        stats: sim.stats,
+        stimulus_count: inputs.spikes.as_ref().map_or(0, |s| s.len()),
+        lever_switches_s: sim.lever_switches_s.clone(),
+    };
+    Ok(RunOutput {
+        spikes: inputs
+            .spikes
+            .map(|s| s.times_s().to_vec())
+            .unwrap_or_default(),
+        sim,
+        summary,
+    })
+}

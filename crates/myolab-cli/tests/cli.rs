@@ -1,0 +1,313 @@
+//! End-to-end runs of the `myolab` binary.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn myolab() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_myolab"))
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn examples() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(repo().join("examples"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_example_simulates_and_reports() {
+    let ex = examples();
+    assert!(ex.len() >= 6, "examples found: {ex:?}");
+    let dir = tempfile::tempdir().unwrap();
+    for e in ex {
+        let out = dir.path().join("trace.csv");
+        let svg = dir.path().join("trace.svg");
+        let o = myolab()
+            .arg("simulate")
+            .arg(&e)
+            .arg("--out")
+            .arg(&out)
+            .arg("--plot")
+            .arg(&svg)
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{}: {}",
+            e.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let peak = summary["peak_force"].as_f64().unwrap();
+        assert!(
+            peak.is_finite() && peak > 0.0,
+            "{}: peak {peak}",
+            e.display()
+        );
+        assert!(summary["stats"]["steps"].as_u64().unwrap() > 0);
+        let csv = std::fs::read_to_string(&out).unwrap();
+        let header = csv.lines().next().unwrap();
+        assert!(
+            header.starts_with("time_s,length_mm,velocity_mm_per_s,force_"),
+            "{header}"
+        );
+        let rows = csv.lines().count() - 1;
+        assert_eq!(rows as u64, summary["samples"].as_u64().unwrap());
+        for line in csv.lines().skip(1) {
+            assert!(
+                line.split(',')
+                    .all(|c| c.parse::<f64>().is_ok_and(f64::is_finite)),
+                "{}: {line}",
+                e.display()
+            );
+        }
+        assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    }
+}
+
+#[test]
+fn demo_writes_traces_figures_and_an_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = myolab()
+        .arg("demo")
+        .arg("--out")
+        .arg(dir.path())
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 11);
+    for f in [
+        "index.md",
+        "cat-soleus/overview.svg",
+        "stick-insect/overview-isometric.svg",
+        "stick-insect/isotonic-40mN.svg",
+        "cat-soleus/20hz-pm8mm.csv",
+    ] {
+        assert!(dir.path().join(f).is_file(), "{f} missing");
+    }
+    // each demo experiment is written beside its trace and reproduces it through `simulate`
+    let toml = dir.path().join("stick-insect/isometric-100hz.toml");
+    let again = dir.path().join("again.csv");
+    assert!(myolab()
+        .arg("simulate")
+        .arg(&toml)
+        .arg("--out")
+        .arg(&again)
+        .status()
+        .unwrap()
+        .success());
+    assert_eq!(
+        std::fs::read_to_string(&again).unwrap(),
+        std::fs::read_to_string(dir.path().join("stick-insect/isometric-100hz.csv")).unwrap()
+    );
+    // isometric force rises with stimulation rate (40 < 60 < 80 < 100 Hz)
+    let peaks: Vec<f64> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| {
+            r["file"]
+                .as_str()
+                .unwrap()
+                .starts_with("stick-insect/isometric")
+        })
+        .map(|r| r["summary"]["peak_force"].as_f64().unwrap())
+        .collect();
+    assert_eq!(peaks.len(), 4);
+    assert!(peaks.windows(2).all(|w| w[0] < w[1]), "{peaks:?}");
+}
+
+#[test]
+fn models_lists_both_seed_models_with_sources() {
+    let o = myolab().args(["models", "--json"]).output().unwrap();
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let kinds: Vec<&str> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        kinds,
+        ["two_element", "four_element", "four_element_massless"]
+    );
+    for m in v.as_array().unwrap() {
+        for p in m["parameters"].as_array().unwrap() {
+            assert!(
+                !p["source"].as_str().unwrap().is_empty()
+                    && !p["unit"].as_str().unwrap().is_empty()
+            );
+        }
+    }
+    let text = myolab().arg("models").output().unwrap();
+    assert!(String::from_utf8_lossy(&text.stdout).contains("Blümel"));
+}
+
+/// Replace `from` by `to` in an example and run it; return (exit ok, stderr, output existed).
+fn run_broken(example: &str, from: &str, to: &str) -> (bool, String, bool) {
+    let src = std::fs::read_to_string(repo().join("examples").join(example)).unwrap();
+    assert!(src.contains(from), "{example} has no `{from}`");
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    for f in std::fs::read_dir(repo().join("examples/data")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, data.join(f.file_name().unwrap())).unwrap();
+    }
+    let exp = dir.path().join("bad.toml");
+    std::fs::write(&exp, src.replacen(from, to, 1)).unwrap();
+    let out = dir.path().join("out.csv");
+    let o = myolab()
+        .arg("simulate")
+        .arg(&exp)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out.exists(),
+    )
+}
+
+#[test]
+fn bad_input_names_file_line_and_field_and_writes_nothing() {
+    let cases: &[(&str, &str, &str, &str)] = &[
+        // (example, from, to, expected fragment of the message)
+        (
+            "stick-insect-work-loop.toml",
+            "tau_s = 0.0995",
+            "tau_s = -0.1",
+            "bad.toml:16: [activation] `tau_s`",
+        ),
+        (
+            "stick-insect-work-loop.toml",
+            "amplitude_mm = 0.1",
+            "amplitude = 0.1",
+            "bad.toml:25:1: `amplitude`: unknown field `amplitude`, expected one of",
+        ),
+        (
+            "stick-insect-isometric.toml",
+            "duration_s = 1.6",
+            "",
+            "missing field `duration_s`",
+        ),
+        (
+            "stick-insect-isometric.toml",
+            "rate_hz = 100.0",
+            "rate_hz = \"fast\"",
+            "`rate_hz`: invalid type: string \"fast\"",
+        ),
+        (
+            "stick-insect-isometric.toml",
+            "scaling = 4.91",
+            "scaling = 4.91\nspeed = 3",
+            "unknown field `speed`",
+        ),
+        (
+            "stick-insect-isotonic.toml",
+            "f_max_mn = 120.0",
+            "f_max_mn = -120.0",
+            "[model.parameters] `f_max_mn`: parameter `f_max_mn` = -120",
+        ),
+        (
+            "stick-insect-isotonic.toml",
+            "f_max_mn = 120.0",
+            "fmax = 120.0",
+            "unknown parameter `fmax`",
+        ),
+        (
+            "stick-insect-isotonic.toml",
+            "threshold_force_mn = 40.0",
+            "threshold_force_mn = 40.0\nthreshold_force_n = 0.04",
+            "give exactly one of",
+        ),
+        (
+            "cat-soleus-perturbation.toml",
+            "output_rate_hz = 1000.0",
+            "output_rate_hz = -5.0",
+            "bad.toml:5: `output_rate_hz`",
+        ),
+        (
+            "cat-soleus-perturbation.toml",
+            "preset = \"cat_soleus\"",
+            "preset = \"dog\"",
+            "unknown preset `dog`",
+        ),
+        (
+            "cat-soleus-perturbation.toml",
+            "kind = \"rk4\"",
+            "kind = \"euler\"",
+            "unknown variant `euler`",
+        ),
+        (
+            "cat-soleus-random-interval.toml",
+            "cv = 0.3",
+            "cv = -0.3",
+            "[stimulus] `cv`",
+        ),
+        (
+            "stick-insect-isotonic.toml",
+            "path = \"data/burst-spikes.csv\"",
+            "path = \"data/missing.csv\"",
+            "missing.csv",
+        ),
+    ];
+    for (ex, from, to, want) in cases {
+        let (ok, err, wrote) = run_broken(ex, from, to);
+        assert!(!ok, "{ex} with `{to}` should fail");
+        assert!(!wrote, "{ex} with `{to}` left an output file");
+        assert!(
+            err.contains(want),
+            "{ex} with `{to}`:\n  got  {err}\n  want {want}"
+        );
+    }
+}
+
+#[test]
+fn bad_data_files_name_their_line() {
+    let (ok, err, _) = run_broken(
+        "stick-insect-isotonic.toml",
+        "path = \"data/burst-spikes.csv\"",
+        "path = \"data/bad.csv\"",
+    );
+    assert!(!ok && err.contains("bad.csv"), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("data")).unwrap();
+    std::fs::write(
+        dir.path().join("data/spikes.csv"),
+        "time_s\n0.2\n0.3\n0,35\n",
+    )
+    .unwrap();
+    let src = std::fs::read_to_string(repo().join("examples/stick-insect-isotonic.toml")).unwrap();
+    std::fs::write(
+        dir.path().join("e.toml"),
+        src.replace("burst-spikes.csv", "spikes.csv"),
+    )
+    .unwrap();
+    let o = myolab()
+        .arg("simulate")
+        .arg(dir.path().join("e.toml"))
+        .arg("--out")
+        .arg(dir.path().join("o.csv"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("spikes.csv:4") && err.contains("decimal comma"),
+        "{err}"
+    );
+}

@@ -1,0 +1,39 @@
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// Errors of readers and writers. Every variant names the file.
+#[derive(Debug, Error)]
+pub enum IoError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}: column {column} (`{name}`): {reason}: `{value}`")]
+    Value {
+        path: PathBuf,
+        line: u64,
+        column: usize,
+        name: String,
+        value: String,
+        reason: &'static str,
+    },
+    #[error("{path}:{line}: {message}")]
+    Format {
+        path: PathBuf,
+        line: u64,
+        message: String,
+    },
+    #[error("{path}: {what}")]
+    Content { path: PathBuf, what: String },
+}
+
+impl IoError {
+    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+        IoError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,13 @@
+//! # myolab-io
+//!
+//! Files in and out of myolab. Readers report problems with the file, line (1-based, as an
+//! editor shows it), column and offending value; writers never leave a partial file where a
+//! good one is expected ([`atomic`]).
+
+pub mod atomic;
+pub mod columns;
+pub mod error;
+pub mod trace_csv;
+
+pub use atomic::write_atomic;
+pub use error::IoError;
