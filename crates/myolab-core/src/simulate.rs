@@ -77,10 +77,13 @@ impl<const N: usize, M: MuscleModel<N>> OdeSystem<N> for MuscleOde<'_, N, M> {
         self.model.derivative(&p, self.drive.at(t), y)
     }
     fn jacobian(&mut self, t: f64, y: &[f64; N]) -> [[f64; N]; N] {
+        self.rhs_and_jacobian(t, y).1
+    }
+    fn rhs_and_jacobian(&mut self, t: f64, y: &[f64; N]) -> ([f64; N], [[f64; N]; N]) {
         let p = self.at(t);
-        match self.model.jacobian(&p, self.drive.at(t), y) {
-            Some(j) => j,
-            None => finite_difference_jacobian(self, t, y),
+        match self.model.derivative_and_jacobian(&p, self.drive.at(t), y) {
+            (f, Some(j)) => (f, j),
+            (f, None) => (f, finite_difference_jacobian(self, t, y)),
         }
     }
 }

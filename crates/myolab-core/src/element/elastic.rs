@@ -31,6 +31,9 @@ pub struct PiecewiseExponentialSpring {
     strain_toe: f64,
     #[serde(skip)]
     k_lin: f64,
+    /// `F_toe / (exp(k_toe) − 1)`
+    #[serde(skip)]
+    toe_scale: f64,
 }
 
 impl PiecewiseExponentialSpring {
@@ -45,6 +48,7 @@ impl PiecewiseExponentialSpring {
             k_toe,
             strain_toe,
             k_lin: s / strain_toe,
+            toe_scale: TOE_FORCE / k_toe.exp_m1(),
         })
     }
     pub fn strain_at_fmax(&self) -> f64 {
@@ -64,7 +68,7 @@ impl Elastic for PiecewiseExponentialSpring {
         if strain <= 0.0 {
             Eval::ZERO
         } else if strain <= self.strain_toe {
-            let c = TOE_FORCE / self.k_toe.exp_m1();
+            let c = self.toe_scale;
             let e = (self.k_toe * strain / self.strain_toe).exp();
             Eval::new(c * (e - 1.0), c * e * self.k_toe / self.strain_toe)
         } else {

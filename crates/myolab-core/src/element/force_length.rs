@@ -53,21 +53,23 @@ impl OttenForceLength {
 impl ForceLength for OttenForceLength {
     /// `length` is the normalised fibre length `L_CE / l_opt`.
     fn force_length(&self, length: f64) -> Eval {
-        let l = length.max(0.0);
-        let lb = l.powf(self.beta);
+        // powers through ln/exp: two pow calls cost more than the rest of the model
+        if length <= 0.0 {
+            let x = -1.0 / self.omega;
+            return Eval::new((-(x.abs().powf(self.rho))).exp(), 0.0);
+        }
+        let ln_l = length.ln();
+        let lb = (self.beta * ln_l).exp();
         let x = (lb - 1.0) / self.omega;
         let ax = x.abs();
         if ax == 0.0 {
             return Eval::new(1.0, 0.0);
         }
-        let axr1 = ax.powf(self.rho - 1.0);
-        let f = (-(axr1 * ax)).exp();
-        let dx_dl = if length > 0.0 {
-            self.beta * lb / l / self.omega
-        } else {
-            0.0
-        };
-        Eval::new(f, -f * self.rho * axr1 * x.signum() * dx_dl)
+        let axr = (self.rho * ax.ln()).exp(); // |x|^ρ
+        let f = (-axr).exp();
+        // dF/dl = −F·ρ·|x|^(ρ−1)·sign(x)·β·l^(β−1)/ω
+        let slope = -f * self.rho * (axr / ax) * x.signum() * self.beta * lb / length / self.omega;
+        Eval::new(f, slope)
     }
 }
 

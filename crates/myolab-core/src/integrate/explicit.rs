@@ -1,4 +1,4 @@
-use super::{check_finite, substeps, Integrator, OdeSystem, Stats};
+use super::{check_finite, step_end, substeps, Integrator, OdeSystem, Stats};
 use crate::{positive, ParamError, SimError};
 
 /// Classical fourth-order Runge-Kutta with a fixed step (at most `max_step_s`), as used by
@@ -38,10 +38,11 @@ impl<const N: usize> Integrator<N> for Rk4 {
         let (n, h) = substeps(t0, t1, self.max_step_s);
         for k in 0..n {
             let t = t0 + k as f64 * h;
+            let t_end = step_end(t0, t1, h, k, n);
             let k1 = sys.rhs(t, y);
             let k2 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, &k1));
             let k3 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, &k2));
-            let k4 = sys.rhs(t + h, &axpy(y, h, &k3));
+            let k4 = sys.rhs(t_end, &axpy(y, h, &k3));
             for i in 0..N {
                 y[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
             }
@@ -85,7 +86,7 @@ impl<const N: usize> Integrator<N> for Heun {
         for k in 0..n {
             let t = t0 + k as f64 * h;
             let k1 = sys.rhs(t, y);
-            let k2 = sys.rhs(t + h, &axpy(y, h, &k1));
+            let k2 = sys.rhs(step_end(t0, t1, h, k, n), &axpy(y, h, &k1));
             for i in 0..N {
                 y[i] += 0.5 * h * (k1[i] + k2[i]);
             }

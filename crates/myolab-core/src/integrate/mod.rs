@@ -33,6 +33,11 @@ pub trait OdeSystem<const N: usize> {
     fn jacobian(&mut self, t: f64, y: &[f64; N]) -> [[f64; N]; N] {
         finite_difference_jacobian(self, t, y)
     }
+
+    /// `f` and `∂f/∂y` together; systems that share work between them override it.
+    fn rhs_and_jacobian(&mut self, t: f64, y: &[f64; N]) -> ([f64; N], [[f64; N]; N]) {
+        (self.rhs(t, y), self.jacobian(t, y))
+    }
 }
 
 /// Forward-difference Jacobian with steps `√ε·max(|y_j|, 1)`.
@@ -84,6 +89,17 @@ pub(crate) fn substeps(t0: f64, t1: f64, max_step: f64) -> (usize, f64) {
     let span = t1 - t0;
     let n = ((span / max_step) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
     (n, span / n as f64)
+}
+
+/// End time of substep `k` of `n`: exactly `t1` for the last one, so that the next
+/// interval starts at the bit-identical time (activation caches then hit).
+#[inline]
+pub(crate) fn step_end(t0: f64, t1: f64, h: f64, k: usize, n: usize) -> f64 {
+    if k + 1 == n {
+        t1
+    } else {
+        t0 + (k + 1) as f64 * h
+    }
 }
 
 pub(crate) fn check_finite<const N: usize>(y: &[f64; N], t: f64) -> Result<(), SimError> {

@@ -45,8 +45,7 @@ impl Sdirk2 {
     ) -> Option<[f64; N]> {
         let mut z = guess;
         for _ in 0..12 {
-            let f = sys.rhs(t, &z);
-            let j = sys.jacobian(t, &z);
+            let (f, j) = sys.rhs_and_jacobian(t, &z);
             self.stats.rhs_evaluations += 1;
             self.stats.jacobian_evaluations += 1;
             self.stats.newton_iterations += 1;
@@ -121,7 +120,9 @@ impl<const N: usize> Integrator<N> for Sdirk2 {
         let (n, h) = substeps(t0, t1, self.max_step_s);
         for k in 0..n {
             let t = t0 + k as f64 * h;
-            *y = self.step(sys, t, y, h, 0)?;
+            // the last step ends exactly at t1 (see step_end)
+            let h_k = super::step_end(t0, t1, h, k, n) - t;
+            *y = self.step(sys, t, y, h_k, 0)?;
         }
         check_finite(y, t1)
     }

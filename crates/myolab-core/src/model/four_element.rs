@@ -229,10 +229,22 @@ impl MuscleModel<2> for FourElement {
     }
 
     fn jacobian(&self, p: &FourElementAt, drive: Drive, y: &[f64; 2]) -> Option<[[f64; 2]; 2]> {
-        let (_, d_se) = self.series(drive, y[0]);
+        self.derivative_and_jacobian(p, drive, y).1
+    }
+
+    fn derivative_and_jacobian(
+        &self,
+        p: &FourElementAt,
+        drive: Drive,
+        y: &[f64; 2],
+    ) -> ([f64; 2], Option<[[f64; 2]; 2]>) {
+        let (f_se, d_se) = self.series(drive, y[0]);
         let par = self.parallel(p, y[0], y[1]);
         let k = self.accel_per_force;
-        Some([[0.0, 1.0], [k * (d_se - par.d_length), -k * par.d_velocity]])
+        (
+            [y[1], k * (f_se - par.force)],
+            Some([[0.0, 1.0], [k * (d_se - par.d_length), -k * par.d_velocity]]),
+        )
     }
 
     fn output_force(&self, _p: &FourElementAt, drive: Drive, y: &[f64; 2]) -> f64 {

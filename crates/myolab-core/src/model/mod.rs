@@ -69,6 +69,16 @@ pub trait MuscleModel<const N: usize> {
         None
     }
 
+    /// Derivative and Jacobian together (models that share work between them override it).
+    fn derivative_and_jacobian(
+        &self,
+        p: &Self::AtActivation,
+        drive: Drive,
+        y: &[f64; N],
+    ) -> ([f64; N], Option<[[f64; N]; N]>) {
+        (self.derivative(p, drive, y), self.jacobian(p, drive, y))
+    }
+
     /// Force at the muscle's far end (tendon / series-element force), in [`Self::force_unit`].
     fn output_force(&self, p: &Self::AtActivation, drive: Drive, y: &[f64; N]) -> f64;
 

@@ -111,12 +111,18 @@ impl TwoElement {
 
     /// Capacity `max(A·F_LT·cos α, δ)` at fibre length `l_ce` (mm).
     fn capacity(&self, act: f64, l_ce: f64) -> f64 {
+        if act * self.cos_alpha <= self.params.force_capacity_floor {
+            return self.params.force_capacity_floor; // F_LT ≤ 1: the floor holds anyway
+        }
         let fl = self.fl.force_length(l_ce / self.params.l_opt_mm).value;
         (act * fl * self.cos_alpha).max(self.params.force_capacity_floor)
     }
 
     /// Capacity and its derivative with respect to `l_ce` (mm).
     fn capacity_eval(&self, act: f64, l_ce: f64) -> Eval {
+        if act * self.cos_alpha <= self.params.force_capacity_floor {
+            return Eval::new(self.params.force_capacity_floor, 0.0);
+        }
         let fl = self.fl.force_length(l_ce / self.params.l_opt_mm);
         let c = act * fl.value * self.cos_alpha;
         if c >= self.params.force_capacity_floor {
