@@ -73,12 +73,12 @@ pub fn refine(
         let value = rest.split(", expected").next().unwrap_or("");
         let needle = value.split_once(' ').map_or(value, |(_, v)| v).trim();
         if !needle.is_empty() {
-            for i in start..end {
-                if let Some((k, v)) = lines[i].split_once('=') {
+            for (i, line) in lines.iter().enumerate().take(end).skip(start) {
+                if let Some((k, v)) = line.split_once('=') {
                     if v.trim() == needle {
                         return (
                             i + 1,
-                            lines[i].find(k.trim()).unwrap_or(0) + 1,
+                            line.find(k.trim()).unwrap_or(0) + 1,
                             Some(k.trim().to_string()),
                         );
                     }

@@ -63,8 +63,8 @@ pub fn print(json: bool) -> Result<()> {
             m.presets.join(", ")
         );
         println!(
-            "  {:<30} {:>12}  {:<11} {}",
-            "parameter", "default", "unit", "meaning — source"
+            "  {:<30} {:>12}  {:<11} meaning — source",
+            "parameter", "default", "unit"
         );
         for p in m.parameters {
             println!(

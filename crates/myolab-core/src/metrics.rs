@@ -39,17 +39,22 @@ fn check(measured: &[f64], predicted: &[f64]) -> Result<(), MetricError> {
     Ok(())
 }
 
+/// `Σ (measured − predicted)²`, after the common checks.
+fn sum_sq_error(measured: &[f64], predicted: &[f64]) -> Result<f64, MetricError> {
+    check(measured, predicted)?;
+    Ok(measured
+        .iter()
+        .zip(predicted)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum())
+}
+
 /// Percent RMS error, eq. 2 of Perreault, Heckman & Sandercock:
 /// `100 · sqrt( Σ (F_exp − F_Hill)² / Σ F_exp² )`.
 /// Note the normalisation by the mean square of the *measured* force (not its variance):
 /// a prediction of zero scores exactly 100 %.
 pub fn percent_rms(measured: &[f64], predicted: &[f64]) -> Result<f64, MetricError> {
-    check(measured, predicted)?;
-    let num: f64 = measured
-        .iter()
-        .zip(predicted)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum();
+    let num = sum_sq_error(measured, predicted)?;
     let den: f64 = measured.iter().map(|a| a * a).sum();
     if den == 0.0 {
         return Err(MetricError::ZeroScale {
@@ -62,12 +67,7 @@ pub fn percent_rms(measured: &[f64], predicted: &[f64]) -> Result<f64, MetricErr
 
 /// Root-mean-square error, in the unit of the traces.
 pub fn rmse(measured: &[f64], predicted: &[f64]) -> Result<f64, MetricError> {
-    check(measured, predicted)?;
-    let num: f64 = measured
-        .iter()
-        .zip(predicted)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum();
+    let num = sum_sq_error(measured, predicted)?;
     Ok((num / measured.len() as f64).sqrt())
 }
 
@@ -92,13 +92,8 @@ pub fn nrmsd(measured: &[f64], predicted: &[f64]) -> Result<f64, MetricError> {
 
 /// Coefficient of determination `1 − SS_res / SS_tot` (dimensionless; may be negative).
 pub fn r_squared(measured: &[f64], predicted: &[f64]) -> Result<f64, MetricError> {
-    check(measured, predicted)?;
+    let ss_res = sum_sq_error(measured, predicted)?;
     let mean = measured.iter().sum::<f64>() / measured.len() as f64;
-    let ss_res: f64 = measured
-        .iter()
-        .zip(predicted)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum();
     let ss_tot: f64 = measured.iter().map(|a| (a - mean) * (a - mean)).sum();
     if ss_tot == 0.0 {
         return Err(MetricError::ZeroScale {

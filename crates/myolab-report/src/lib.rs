@@ -160,6 +160,7 @@ fn esc(t: &str) -> String {
 
 /// Tick positions at 1, 2 or 5 × 10^k covering [lo, hi] with about `target` intervals.
 pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // also catches NaN bounds
     if !(hi > lo) {
         return vec![lo];
     }

@@ -27,6 +27,25 @@ fn axpy<const N: usize>(y: &[f64; N], h: f64, k: &[f64; N]) -> [f64; N] {
     out
 }
 
+/// Cover `[t0, t1]` with equal steps of at most `max_step`; `step(sys, t, t_end, h, y)`
+/// advances one of them with `evals` right-hand-side calls.
+fn advance_fixed<const N: usize, S: OdeSystem<N>>(
+    sys: &mut S,
+    (t0, t1): (f64, f64),
+    y: &mut [f64; N],
+    max_step: f64,
+    (stats, evals): (&mut Stats, u64),
+    mut step: impl FnMut(&mut S, f64, f64, f64, &mut [f64; N]),
+) -> Result<(), SimError> {
+    let (n, h) = substeps(t0, t1, max_step);
+    for k in 0..n {
+        step(sys, t0 + k as f64 * h, step_end(t0, t1, h, k, n), h, y);
+    }
+    stats.steps += n as u64;
+    stats.rhs_evaluations += evals * n as u64;
+    check_finite(y, t1)
+}
+
 impl<const N: usize> Integrator<N> for Rk4 {
     fn advance<S: OdeSystem<N>>(
         &mut self,
@@ -35,21 +54,22 @@ impl<const N: usize> Integrator<N> for Rk4 {
         t1: f64,
         y: &mut [f64; N],
     ) -> Result<(), SimError> {
-        let (n, h) = substeps(t0, t1, self.max_step_s);
-        for k in 0..n {
-            let t = t0 + k as f64 * h;
-            let t_end = step_end(t0, t1, h, k, n);
-            let k1 = sys.rhs(t, y);
-            let k2 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, &k1));
-            let k3 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, &k2));
-            let k4 = sys.rhs(t_end, &axpy(y, h, &k3));
-            for i in 0..N {
-                y[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-            }
-        }
-        self.stats.steps += n as u64;
-        self.stats.rhs_evaluations += 4 * n as u64;
-        check_finite(y, t1)
+        advance_fixed(
+            sys,
+            (t0, t1),
+            y,
+            self.max_step_s,
+            (&mut self.stats, 4),
+            |sys, t, t_end, h, y| {
+                let k1 = sys.rhs(t, y);
+                let k2 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, &k1));
+                let k3 = sys.rhs(t + 0.5 * h, &axpy(y, 0.5 * h, &k2));
+                let k4 = sys.rhs(t_end, &axpy(y, h, &k3));
+                for i in 0..N {
+                    y[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+                }
+            },
+        )
     }
     fn stats(&self) -> Stats {
         self.stats
@@ -82,18 +102,20 @@ impl<const N: usize> Integrator<N> for Heun {
         t1: f64,
         y: &mut [f64; N],
     ) -> Result<(), SimError> {
-        let (n, h) = substeps(t0, t1, self.max_step_s);
-        for k in 0..n {
-            let t = t0 + k as f64 * h;
-            let k1 = sys.rhs(t, y);
-            let k2 = sys.rhs(step_end(t0, t1, h, k, n), &axpy(y, h, &k1));
-            for i in 0..N {
-                y[i] += 0.5 * h * (k1[i] + k2[i]);
-            }
-        }
-        self.stats.steps += n as u64;
-        self.stats.rhs_evaluations += 2 * n as u64;
-        check_finite(y, t1)
+        advance_fixed(
+            sys,
+            (t0, t1),
+            y,
+            self.max_step_s,
+            (&mut self.stats, 2),
+            |sys, t, t_end, h, y| {
+                let k1 = sys.rhs(t, y);
+                let k2 = sys.rhs(t_end, &axpy(y, h, &k1));
+                for i in 0..N {
+                    y[i] += 0.5 * h * (k1[i] + k2[i]);
+                }
+            },
+        )
     }
     fn stats(&self) -> Stats {
         self.stats

@@ -2,11 +2,13 @@
 
 /// Solve `A x = b` by Gaussian elimination with partial pivoting. Returns `None` when `A`
 /// is singular to working precision.
+#[allow(clippy::needless_range_loop)] // index form mirrors the textbook elimination
 pub fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
     for col in 0..N {
         let (piv, max) = (col..N)
             .map(|r| (r, a[r][col].abs()))
             .fold((col, -1.0), |m, x| if x.1 > m.1 { x } else { m });
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // also rejects NaN
         if !(max > 0.0) || !max.is_finite() {
             return None;
         }

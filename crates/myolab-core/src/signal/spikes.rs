@@ -117,6 +117,15 @@ fn check_window(start_s: f64, stop_s: f64) -> Result<(), ParamError> {
     Ok(())
 }
 
+// Spike lists from files are parsed by myolab-io; this is only a convenience for callers
+// that already hold a validated list.
+impl TryFrom<Vec<f64>> for SpikeTrain {
+    type Error = SpikeError;
+    fn try_from(v: Vec<f64>) -> Result<Self, SpikeError> {
+        Self::from_times(v)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,14 +169,5 @@ mod tests {
             SpikeTrain::constant_rate(-1.0, 0.0, 1.0).unwrap_err().field,
             "rate_hz"
         );
-    }
-}
-
-// Spike lists from files are parsed by myolab-io; this is only a convenience for callers
-// that already hold a validated list.
-impl TryFrom<Vec<f64>> for SpikeTrain {
-    type Error = SpikeError;
-    fn try_from(v: Vec<f64>) -> Result<Self, SpikeError> {
-        Self::from_times(v)
     }
 }
