@@ -51,29 +51,18 @@ fn integrate_with<const N: usize, M: MuscleModel<N>>(
     m: &M,
     cfg: &IntegratorCfg,
     proto: &Protocol<'_>,
-) -> Result<Simulated>
-where
-    Rk4: Integrator<N>,
-{
+) -> Result<Simulated> {
     fn go<const N: usize, M: MuscleModel<N>, I: Integrator<N>>(
         m: &M,
         mut i: I,
         p: &Protocol<'_>,
     ) -> Result<Simulated> {
         simulate(m, &mut i, p).map_err(|e| match e {
-            myolab_core::SimError::Param(pe) => param_to_config(pe),
+            myolab_core::SimError::Param(pe) => param_to_config("", pe),
             other => other.into(),
         })
     }
-    let c = |t: &'static str| {
-        move |e: ParamError| {
-            anyhow::Error::from(crate::experiment::ConfigError {
-                table: t.into(),
-                key: e.field.into(),
-                message: e.to_string(),
-            })
-        }
-    };
+    let c = |table: &'static str| move |e: ParamError| param_to_config(table, e);
     match *cfg {
         IntegratorCfg::Rk4 { step_s } => go(m, Rk4::new(step_s).map_err(c("integrator"))?, proto),
         IntegratorCfg::Heun { step_s } => go(m, Heun::new(step_s).map_err(c("integrator"))?, proto),
@@ -97,9 +86,10 @@ where
     }
 }
 
-fn param_to_config(e: ParamError) -> anyhow::Error {
+/// A core parameter error from `table` of the experiment file ("" for the root).
+fn param_to_config(table: &str, e: ParamError) -> anyhow::Error {
     crate::experiment::ConfigError {
-        table: String::new(),
+        table: table.into(),
         key: e.field.into(),
         message: e.to_string(),
     }
@@ -113,11 +103,10 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
         ("output_rate_hz", exp.output_rate_hz),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(param_to_config(ParamError::new(
-                key,
-                v,
-                "must be finite and > 0",
-            )));
+            return Err(param_to_config(
+                "",
+                ParamError::new(key, v, "must be finite and > 0"),
+            ));
         }
     }
     let model = exp.model.build()?;

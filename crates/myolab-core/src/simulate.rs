@@ -273,13 +273,13 @@ fn write_row<const N: usize, M: MuscleModel<N>>(
     row.clear();
     let act = protocol.activation.value(t);
     let p = ode.at(t);
-    let (drive, velocity) = match (ode.drive, protocol.boundary) {
-        (DriveSource::Program(prog), _) => {
+    let (drive, velocity) = match ode.drive {
+        DriveSource::Program(prog) => {
             let (l, v) = prog.eval(t);
             (Drive::Length { length_mm: l }, v)
         }
-        (DriveSource::Fixed(d @ Drive::Length { .. }), _) => (d, 0.0),
-        (DriveSource::Fixed(d @ Drive::Force { .. }), _) => {
+        DriveSource::Fixed(d @ Drive::Length { .. }) => (d, 0.0),
+        DriveSource::Fixed(d @ Drive::Force { .. }) => {
             let eps = 1e-7;
             let dy = model.derivative(&p, d, y);
             let mut y2 = *y;
