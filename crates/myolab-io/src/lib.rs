@@ -6,8 +6,16 @@
 
 pub mod atomic;
 pub mod columns;
+pub mod csv_source;
+pub mod csvline;
+pub mod ddf;
 pub mod error;
+pub mod open;
+pub mod recording;
+pub mod spikes;
+pub mod sto;
 pub mod trace_csv;
+pub mod units;
 
 pub use atomic::write_atomic;
 pub use error::IoError;

@@ -1,0 +1,351 @@
+//! Opening any recording: format detection, and the streaming operations behind
+//! `myolab inspect` and `myolab import`.
+
+use crate::atomic::write_atomic;
+use crate::csv_source::{ColumnMap, CsvSource};
+use crate::ddf::DdfSource;
+use crate::recording::{
+    protocol_stimulus_times, EdgeDetector, Format, Header, Recording, Role, RowSource,
+};
+use crate::sto::{write_sto_header, StoSource};
+use crate::IoError;
+use serde::Serialize;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read};
+use std::path::Path;
+
+/// Detect the format: by content first (`DMCv…` → DDF, a header ended by `endheader` →
+/// storage), then by extension (`.ddf`, `.sto`, `.mot`), else CSV.
+pub fn detect(path: &Path) -> Result<Format, IoError> {
+    let mut head = [0u8; 4096];
+    let n = File::open(path)
+        .and_then(|mut f| f.read(&mut head))
+        .map_err(|e| IoError::io(path, e))?;
+    let text = String::from_utf8_lossy(&head[..n]);
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    Ok(
+        if text.starts_with("DMCv") || ext.as_deref() == Some("ddf") {
+            Format::AuroraDdf
+        } else if text.lines().any(|l| l.trim() == "endheader")
+            || matches!(ext.as_deref(), Some("sto" | "mot"))
+        {
+            Format::OpensimStorage
+        } else {
+            Format::Csv
+        },
+    )
+}
+
+/// Open a recording of any format as a stream. The column map applies to CSV files.
+pub fn open(path: &Path, map: &ColumnMap) -> Result<Box<dyn RowSource>, IoError> {
+    let format = detect(path)?;
+    let reader =
+        BufReader::with_capacity(1 << 16, File::open(path).map_err(|e| IoError::io(path, e))?);
+    open_reader(reader, path, format, map)
+}
+
+/// As [`open`], from any buffered reader (`path` names it in messages).
+pub fn open_reader<R: BufRead + 'static>(
+    reader: R,
+    path: &Path,
+    format: Format,
+    map: &ColumnMap,
+) -> Result<Box<dyn RowSource>, IoError> {
+    Ok(match format {
+        Format::AuroraDdf => Box::new(DdfSource::new(reader, path)?),
+        Format::OpensimStorage => Box::new(StoSource::new(reader, path)?),
+        Format::Csv => Box::new(CsvSource::new(reader, path, map)?),
+    })
+}
+
+/// Read a whole recording into memory.
+pub fn read_recording(path: &Path, map: &ColumnMap) -> Result<Recording, IoError> {
+    struct Boxed(Box<dyn RowSource>);
+    impl RowSource for Boxed {
+        fn header(&self) -> &Header {
+            self.0.header()
+        }
+        fn next_row(&mut self, row: &mut Vec<f64>) -> Result<bool, IoError> {
+            self.0.next_row(row)
+        }
+        fn final_warnings(&mut self) -> Vec<String> {
+            self.0.final_warnings()
+        }
+    }
+    Recording::collect(Boxed(open(path, map)?))
+}
+
+#[derive(Debug, Serialize)]
+pub struct ChannelSummary {
+    pub name: String,
+    pub role: Role,
+    pub unit: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trial: Option<String>,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// What `myolab inspect` reports. Computed in one pass over the samples; memory is bounded
+/// by the channel count and the number of stimulus events, not the file size.
+#[derive(Debug, Serialize)]
+pub struct Inspection {
+    pub format: Format,
+    pub sample_rate_hz: Option<f64>,
+    pub samples: u64,
+    pub start_s: f64,
+    pub duration_s: f64,
+    pub channels: Vec<ChannelSummary>,
+    pub trials: Vec<String>,
+    pub stimulus_times_s: Vec<f64>,
+    pub stimulus_count: usize,
+    pub stimulus_rate_hz: Option<f64>,
+    pub protocol: Vec<crate::recording::ProtocolStep>,
+    pub metadata: std::collections::BTreeMap<String, String>,
+    pub warnings: Vec<String>,
+}
+
+pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
+    let header = source.header().clone();
+    let n = header.channels.len();
+    let stim: Vec<usize> = (0..n)
+        .filter(|&i| header.channels[i].role == Role::Stimulus)
+        .collect();
+    let mut edges = vec![EdgeDetector::default(); stim.len()];
+    let mut min = vec![f64::INFINITY; n];
+    let mut max = vec![f64::NEG_INFINITY; n];
+    let (mut samples, mut first, mut last, mut dt_min, mut dt_max) =
+        (0u64, f64::NAN, f64::NAN, f64::INFINITY, 0.0f64);
+    let mut stimulus = Vec::new();
+    let mut row = Vec::with_capacity(n + 1);
+    while source.next_row(&mut row)? {
+        let t = row[0];
+        if samples == 0 {
+            first = t;
+        } else {
+            dt_min = dt_min.min(t - last);
+            dt_max = dt_max.max(t - last);
+        }
+        last = t;
+        samples += 1;
+        for j in 0..n {
+            min[j] = min[j].min(row[1 + j]);
+            max[j] = max[j].max(row[1 + j]);
+        }
+        for (e, &j) in edges.iter_mut().zip(&stim) {
+            if e.push(row[1 + j]) {
+                stimulus.push(t);
+            }
+        }
+    }
+    let mut warnings = header.warnings.clone();
+    warnings.extend(source.final_warnings());
+    if samples == 0 {
+        return Err(IoError::Content {
+            path: header.path.clone(),
+            what: "the header has no data rows".into(),
+        });
+    }
+    let duration = last - first;
+    let mut rate = header.sample_rate_hz;
+    if samples > 1 {
+        let mean_dt = duration / (samples - 1) as f64;
+        if rate.is_none() {
+            rate = Some(1.0 / mean_dt);
+        }
+        if dt_max - dt_min > 1e-6 * mean_dt.max(1e-12) + 1e-12 {
+            warnings.push(format!(
+                "sampling is not uniform: intervals from {dt_min:e} s to {dt_max:e} s"
+            ));
+        }
+    }
+    if stim.is_empty() && !header.protocol.is_empty() {
+        stimulus = protocol_stimulus_times(&header.protocol, last);
+    }
+    let stimulus_rate_hz = (stimulus.len() > 1)
+        .then(|| (stimulus.len() - 1) as f64 / (stimulus[stimulus.len() - 1] - stimulus[0]))
+        .filter(|r| r.is_finite());
+    let mut trials: Vec<String> = header
+        .channels
+        .iter()
+        .filter_map(|c| c.trial.clone())
+        .collect();
+    trials.sort();
+    trials.dedup();
+    Ok(Inspection {
+        format: header.format,
+        sample_rate_hz: rate,
+        samples,
+        start_s: first,
+        duration_s: duration,
+        channels: header
+            .channels
+            .iter()
+            .enumerate()
+            .map(|(i, c)| ChannelSummary {
+                name: c.name.clone(),
+                role: c.role,
+                unit: c.unit.clone(),
+                trial: c.trial.clone(),
+                min: min[i],
+                max: max[i],
+            })
+            .collect(),
+        trials,
+        stimulus_count: stimulus.len(),
+        stimulus_times_s: stimulus,
+        stimulus_rate_hz,
+        protocol: header.protocol,
+        metadata: header.metadata,
+        warnings,
+    })
+}
+
+/// What `myolab import` wrote.
+#[derive(Debug, Serialize)]
+pub struct Imported {
+    pub format: Format,
+    pub out_format: &'static str,
+    pub samples: u64,
+    pub columns: Vec<String>,
+    pub warnings: Vec<String>,
+}
+
+/// Output format of `import`, from the output file's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutFormat {
+    Csv,
+    Sto,
+}
+
+impl OutFormat {
+    pub fn from_path(p: &Path) -> Result<Self, IoError> {
+        match p
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
+            Some("csv") => Ok(OutFormat::Csv),
+            Some("sto") | Some("mot") => Ok(OutFormat::Sto),
+            _ => Err(IoError::Content {
+                path: p.into(),
+                what: "output must end in .csv or .sto".into(),
+            }),
+        }
+    }
+}
+
+/// Convert a recording to the toolkit's recording CSV (or a storage file), streaming.
+/// Columns: `time_s`, then each channel by role and unit. A multi-trial CSV needs a trial.
+/// Storage files declare their row count first, so for `.sto` the input is read twice.
+pub fn import(input: &Path, map: &ColumnMap, out: &Path) -> Result<Imported, IoError> {
+    let out_format = OutFormat::from_path(out)?;
+    let mut source = open(input, map)?;
+    let header = source.header().clone();
+    let trials: std::collections::BTreeSet<_> = header
+        .channels
+        .iter()
+        .filter_map(|c| c.trial.clone())
+        .collect();
+    if trials.len() > 1 {
+        return Err(IoError::Content {
+            path: input.into(),
+            what: format!(
+                "{} trials in one file ({}): choose one with --trial",
+                trials.len(),
+                trials.into_iter().collect::<Vec<_>>().join(", ")
+            ),
+        });
+    }
+    let mut columns = vec!["time_s".to_string()];
+    for c in &header.channels {
+        // a second channel of the same role and unit: number its base (`force2_mN`)
+        let first = c.canonical_name();
+        let mut name = first.clone();
+        let mut k = 1;
+        while columns.contains(&name) {
+            k += 1;
+            let (base, unit) = crate::units::split_name_unit(&first);
+            let sep = if base.ends_with(|ch: char| ch.is_ascii_digit()) {
+                "_"
+            } else {
+                ""
+            };
+            name = match unit {
+                Some(u) => format!("{base}{sep}{k}_{}", u.replace("mm/s", "mm_per_s")),
+                None => format!("{base}{sep}{k}"),
+            };
+        }
+        columns.push(name);
+    }
+    let rows = if out_format == OutFormat::Sto {
+        let mut probe = open(input, map)?;
+        let mut row = Vec::new();
+        let mut n = 0u64;
+        while probe.next_row(&mut row)? {
+            n += 1;
+        }
+        Some(n)
+    } else {
+        None
+    };
+    let mut samples = 0u64;
+    let mut failure: Option<IoError> = None;
+    let written = write_atomic(out, |w| {
+        let delim = match out_format {
+            OutFormat::Csv => {
+                writeln!(w, "{}", columns.join(","))?;
+                ","
+            }
+            OutFormat::Sto => {
+                write_sto_header(w, "myolab recording", &columns, rows.unwrap_or(0))?;
+                "\t"
+            }
+        };
+        let mut row = Vec::new();
+        let mut line = String::new();
+        loop {
+            match source.next_row(&mut row) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => {
+                    failure = Some(e);
+                    return Err(std::io::Error::other("input error"));
+                }
+            }
+            line.clear();
+            for (i, v) in row.iter().enumerate() {
+                if i > 0 {
+                    line.push_str(delim);
+                }
+                use std::fmt::Write as _;
+                let _ = write!(line, "{v}");
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
+            samples += 1;
+        }
+        Ok(())
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    written?;
+    let mut warnings = header.warnings.clone();
+    warnings.extend(source.final_warnings());
+    Ok(Imported {
+        format: header.format,
+        out_format: if out_format == OutFormat::Csv {
+            "csv"
+        } else {
+            "sto"
+        },
+        samples,
+        columns,
+        warnings,
+    })
+}
