@@ -108,6 +108,10 @@ pub struct Inspection {
     pub warnings: Vec<String>,
 }
 
+/// At most this many stimulus times are kept by [`inspect`] (the count is always exact), so
+/// that its memory does not grow with the file.
+pub const MAX_LISTED_STIMULI: usize = 10_000;
+
 pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
     let header = source.header().clone();
     let n = header.channels.len();
@@ -120,6 +124,8 @@ pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
     let (mut samples, mut first, mut last, mut dt_min, mut dt_max) =
         (0u64, f64::NAN, f64::NAN, f64::INFINITY, 0.0f64);
     let mut stimulus = Vec::new();
+    let mut stimulus_count = 0usize;
+    let mut last_stimulus = f64::NAN;
     let mut row = Vec::with_capacity(n + 1);
     while source.next_row(&mut row)? {
         let t = row[0];
@@ -137,11 +143,18 @@ pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
         }
         for (e, &j) in edges.iter_mut().zip(&stim) {
             if e.push(row[1 + j]) {
-                stimulus.push(t);
+                stimulus_count += 1;
+                last_stimulus = t;
+                if stimulus.len() < MAX_LISTED_STIMULI {
+                    stimulus.push(t);
+                }
             }
         }
     }
     let mut warnings = header.warnings.clone();
+    if stimulus_count > stimulus.len() {
+        warnings.push(format!("stimulus_times_s lists the first {} of {stimulus_count} stimuli", stimulus.len()));
+    }
     warnings.extend(source.final_warnings());
     if samples == 0 {
         return Err(IoError::Content {
@@ -195,7 +208,7 @@ pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
             })
             .collect(),
         trials,
-        stimulus_count: stimulus.len(),
+        stimulus_count,
         stimulus_times_s: stimulus,
         stimulus_rate_hz,
         protocol: header.protocol,
