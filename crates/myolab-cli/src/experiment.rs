@@ -12,6 +12,8 @@ use myolab_core::model::{FourElement, FourElementParams, TwoElement, TwoElementP
 use myolab_core::signal::length::BandLimitedNoise;
 use myolab_core::signal::{Excitation, LengthProgram, SpikeTrain};
 use myolab_core::ParamError;
+use myolab_io::csv_source::ColumnMap;
+use myolab_io::recording::Role;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -78,8 +80,12 @@ pub enum StimulusCfg {
         #[serde(default)]
         pulse_width_s: Option<f64>,
     },
+    /// A spike-time file (one column of seconds, or CSV with a `trial` column), or any
+    /// recording with a stimulus channel or protocol (CSV, Aurora .ddf, OpenSim .sto).
     File {
         path: PathBuf,
+        #[serde(default)]
+        trial: Option<String>,
         #[serde(default)]
         pulse_width_s: Option<f64>,
     },
@@ -391,10 +397,11 @@ impl Experiment {
                 ),
                 StimulusCfg::File {
                     path,
+                    trial,
                     pulse_width_s,
                 } => {
                     let p = resolve(dir, path);
-                    let times = myolab_io::columns::read_spike_times(&p)?;
+                    let times = read_stimulus_file(&p, trial.as_deref())?;
                     (
                         SpikeTrain::from_times(times)
                             .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
@@ -455,7 +462,7 @@ impl Experiment {
             }
             ActivationCfg::Prescribed { path, column } => {
                 let p = resolve(dir, path);
-                let (t, a) = myolab_io::columns::read_time_series(&p, column.as_deref())?;
+                let (t, a) = read_channel(&p, Role::Activation, column.as_deref())?;
                 ActivationSignal::prescribed(t, a)
                     .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
             }
@@ -518,7 +525,7 @@ impl Experiment {
                 ),
                 LengthCfg::File { path, column } => {
                     let p = resolve(dir, path);
-                    let (t, l) = myolab_io::columns::read_time_series(&p, column.as_deref())?;
+                    let (t, l) = read_channel(&p, Role::Length, column.as_deref())?;
                     LengthProgram::sampled(t, l)
                         .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
                 }
@@ -558,5 +565,88 @@ impl Experiment {
             activation,
             boundary,
         })
+    }
+}
+
+/// Time and values of the channel with `role` (or the column named `column`) of a
+/// recording in any format the readers take. Lengths come in mm.
+fn read_channel(
+    path: &Path,
+    role: Role,
+    column: Option<&str>,
+) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
+    let mut map = ColumnMap::default();
+    if let Some(c) = column {
+        map.columns.insert(role.as_str().to_string(), c.to_string());
+    }
+    let rec = myolab_io::open::read_recording(path, &map)?;
+    let (_, values) = rec.channel(role).ok_or_else(|| {
+        anyhow::anyhow!(
+            "{}: no {} channel (channels: {})",
+            path.display(),
+            role.as_str(),
+            rec.header
+                .channels
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    Ok((rec.time_s.clone(), values.to_vec()))
+}
+
+/// Spike times from a spike-time file (one column, or time and `trial` columns) or from a
+/// recording's stimulus channel or protocol. A CSV whose header has more than one column
+/// besides `trial` is taken to be a recording.
+fn read_stimulus_file(path: &Path, trial: Option<&str>) -> anyhow::Result<Vec<f64>> {
+    use myolab_io::recording::Format;
+    let is_recording = match myolab_io::open::detect(path)? {
+        Format::AuroraDdf | Format::OpensimStorage => true,
+        Format::Csv => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            let header = text
+                .lines()
+                .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+                .unwrap_or("");
+            header
+                .split([',', '\t', ';'])
+                .filter(|f| !f.trim().eq_ignore_ascii_case("trial"))
+                .count()
+                > 1
+        }
+    };
+    if is_recording {
+        let map = ColumnMap {
+            trial: trial.map(str::to_string),
+            ..Default::default()
+        };
+        let rec = myolab_io::open::read_recording(path, &map)?;
+        if rec.stimulus_times_s.is_empty() {
+            anyhow::bail!(
+                "{}: the recording has no stimulus channel or protocol with stimuli",
+                path.display()
+            );
+        }
+        return Ok(rec.stimulus_times_s);
+    }
+    let file = std::fs::File::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let trials = myolab_io::spikes::read_spike_trials(std::io::BufReader::new(file), path)?;
+    match (trial, trials.len()) {
+        (None, 1) => Ok(trials.into_values().next().expect("one trial")),
+        (Some(t), _) => trials.get(t).cloned().ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: no trial `{t}` (trials: {})",
+                path.display(),
+                trials.keys().cloned().collect::<Vec<_>>().join(", ")
+            )
+        }),
+        (None, _) => anyhow::bail!(
+            "{}: spikes of {} trials ({}): choose one with `trial`",
+            path.display(),
+            trials.len(),
+            trials.keys().cloned().collect::<Vec<_>>().join(", ")
+        ),
     }
 }

@@ -5,6 +5,7 @@ mod experiment;
 mod locate;
 mod models_cmd;
 mod plot;
+mod recordings_cmd;
 mod run;
 
 use anyhow::{Context, Result};
@@ -43,6 +44,26 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Describe a recording: format, channels with roles and units, rate, stimuli, protocol.
+    Inspect {
+        /// A recording: CSV with units in the header, Aurora .ddf, OpenSim .sto/.mot.
+        file: PathBuf,
+        #[command(flatten)]
+        select: recordings_cmd::Selection,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Convert a recording to the toolkit's recording CSV (or .sto), in physical units.
+    Import {
+        file: PathBuf,
+        /// Output: `.csv` (columns time_s, length_mm, force_N|mN, stimulus, …) or `.sto`.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        select: recordings_cmd::Selection,
+        #[arg(long)]
+        json: bool,
+    },
     /// Run both seed models under the papers' protocols and write traces and figures.
     Demo {
         #[arg(long, default_value = "out/demo")]
@@ -70,6 +91,15 @@ fn dispatch(cli: Cli) -> Result<()> {
         } => simulate_cmd(&experiment, &out, plot.as_deref(), json),
         Command::Models { json } => models_cmd::print(json),
         Command::Demo { out, json } => demo::run(&out, json),
+        Command::Inspect { file, select, json } => {
+            recordings_cmd::inspect_cmd(&file, &select, json)
+        }
+        Command::Import {
+            file,
+            out,
+            select,
+            json,
+        } => recordings_cmd::import_cmd(&file, &out, &select, json),
     }
 }
 
@@ -82,6 +112,11 @@ pub fn load_experiment(path: &Path) -> Result<(experiment::Experiment, String)> 
 }
 
 pub fn parse_experiment(path: &Path, text: &str) -> Result<experiment::Experiment> {
+    parse_toml(path, text)
+}
+
+/// Parse a TOML file into `T`; errors name the file, line, column and key.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
     toml::from_str(text).map_err(|e| {
         let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
         let (line, col, key) = locate::refine(text, line, col, e.message());

@@ -311,3 +311,162 @@ fn bad_data_files_name_their_line() {
         "{err}"
     );
 }
+
+#[test]
+fn inspect_reports_the_documented_json() {
+    let o = myolab()
+        .arg("inspect")
+        .arg(repo().join("examples/data/lever-100hz.ddf"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["format"], "aurora_ddf");
+    assert_eq!(v["sample_rate_hz"], 1000.0);
+    assert_eq!(v["samples"], 1200);
+    let roles: Vec<&str> = v["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["role"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        roles,
+        [
+            "length",
+            "force",
+            "length_command",
+            "force_command",
+            "stimulus"
+        ]
+    );
+    assert_eq!(v["channels"][1]["unit"], "mN");
+    assert_eq!(v["stimulus_times_s"].as_array().unwrap().len(), 80);
+    assert_eq!(v["stimulus_times_s"][0], 0.2);
+    assert_eq!(v["protocol"][0]["action"], "stimulus_train");
+    assert!(v["warnings"].as_array().unwrap().is_empty());
+
+    let o = myolab()
+        .arg("inspect")
+        .arg(repo().join("data/herzog-leonard-2002/figure6-7a.csv"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (v["format"].as_str(), v["samples"].as_u64()),
+        (Some("csv"), Some(1500))
+    );
+    assert!(v["warnings"].to_string().contains("dropped 14072 rows"));
+}
+
+#[test]
+fn import_writes_the_toolkit_recording_and_refuses_ambiguity() {
+    let dir = tempfile::tempdir().unwrap();
+    let herzog = repo().join("data/herzog-leonard-2002/figure6-7a.csv");
+    let out = dir.path().join("t45.csv");
+    let o = myolab()
+        .arg("import")
+        .arg(&herzog)
+        .args(["--trial", "45", "--json", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text.starts_with("time_s,force_N,length_mm\n0,3.254,6.1137\n"),
+        "{}",
+        &text[..60]
+    );
+    // a column map picks and names the roles
+    let sto = dir.path().join("t49.sto");
+    let o = myolab()
+        .arg("import")
+        .arg(&herzog)
+        .args([
+            "--column",
+            "force=F49 (N)",
+            "--column",
+            "length=L49 (mm)",
+            "--out",
+        ])
+        .arg(&sto)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sto_text = std::fs::read_to_string(&sto).unwrap();
+    assert!(
+        sto_text.contains("nRows=1500")
+            && sto_text.contains("endheader\ntime_s\tforce_N\tlength_mm\n")
+    );
+    // several trials and no choice: an error, and no file
+    let none = dir.path().join("none.csv");
+    let o = myolab()
+        .arg("import")
+        .arg(&herzog)
+        .arg("--out")
+        .arg(&none)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("choose one with --trial"));
+    assert!(!none.exists());
+    // the imported file reads back as a recording in its own right
+    let o = myolab()
+        .arg("inspect")
+        .arg(&out)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["channels"][0]["role"], "force");
+    assert_eq!(v["channels"][0]["max"], 30.5669);
+}
+
+#[test]
+fn bad_recordings_exit_non_zero_with_their_position() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "nan.csv",
+            "time_s,force_N\n0,1\n0.001,NaN\n",
+            "nan.csv:3: column 2 (`force_N`): NaN and infinite values are not accepted",
+        ),
+        (
+            "order.csv",
+            "time_s,force_N\n0,1\n0.002,1\n0.001,1\n",
+            "order.csv:4: time must increase strictly: 0.001 s follows 0.002 s (line 3)",
+        ),
+        (
+            "v9.ddf",
+            "DMCv9.0 Data File\nSample Frequency (Hz): 10\nData:\n",
+            "unknown .ddf version `9.0` with a layout that cannot be read",
+        ),
+        (
+            "quote.csv",
+            "time_s,force_N\n0,\"1\n",
+            "quote.csv:2: column 2: unterminated quote",
+        ),
+    ];
+    for (name, text, want) in cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        for cmd in ["inspect", "import"] {
+            let mut c = myolab();
+            c.arg(cmd).arg(&p);
+            let out = dir.path().join("out.csv");
+            if cmd == "import" {
+                c.arg("--out").arg(&out);
+            }
+            let o = c.output().unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(
+                !o.status.success() && err.contains(want),
+                "{cmd} {name}: {err}"
+            );
+            assert!(!out.exists(), "{cmd} {name} left a partial output");
+        }
+    }
+}

@@ -1,4 +1,5 @@
-//! Numeric column files (CSV): spike-time lists and sampled traces.
+//! Numeric column files (CSV) such as myolab's own traces; recordings with units, trials
+//! and roles are read by [`crate::csv_source`], spike lists by [`crate::spikes`].
 //!
 //! Policy: every cell where a number is required must parse as a finite decimal number
 //! (`.` as decimal separator); NaN, infinities, empty cells and decimal commas are errors
@@ -25,35 +26,6 @@ impl NumericTable {
     }
 }
 
-fn parse_cell(
-    path: &Path,
-    line: u64,
-    column: usize,
-    name: &str,
-    cell: &str,
-) -> Result<f64, IoError> {
-    let err = |reason| IoError::Value {
-        path: path.to_path_buf(),
-        line,
-        column,
-        name: name.to_string(),
-        value: cell.to_string(),
-        reason,
-    };
-    let t = cell.trim();
-    if t.is_empty() {
-        return Err(err("empty cell where a number is required"));
-    }
-    match t.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(err("NaN and infinite values are not accepted")),
-        Err(_) if t.contains(',') && t.replacen(',', ".", 1).parse::<f64>().is_ok() => {
-            Err(err("decimal comma: use `.` as the decimal separator"))
-        }
-        Err(_) => Err(err("not a number")),
-    }
-}
-
 /// Read a CSV file of numeric columns. All rows must have the same number of fields.
 pub fn read_numeric_table(path: &Path) -> Result<NumericTable, IoError> {
     let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
@@ -62,52 +34,54 @@ pub fn read_numeric_table(path: &Path) -> Result<NumericTable, IoError> {
 
 /// As [`read_numeric_table`], from text already in memory (`path` names it in errors).
 pub fn parse_numeric_table(path: &Path, text: &str) -> Result<NumericTable, IoError> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(false)
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
+    use crate::csvline::{parse_number, sniff_delimiter, split_fields, LineReader};
+    let mut lines = LineReader::new(text.as_bytes(), path);
     let mut names: Vec<String> = Vec::new();
     let mut columns: Vec<Vec<f64>> = Vec::new();
-    let mut lines = Vec::new();
-    let mut first = true;
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| csv_error(path, text, e))?;
-        let line = rec.position().map_or(0, |p| p.line());
-        if first {
-            first = false;
-            let numeric = rec.iter().all(|c| c.trim().parse::<f64>().is_ok());
-            columns = vec![Vec::new(); rec.len()];
-            if !numeric {
-                names = rec.iter().map(|s| s.to_string()).collect();
+    let mut rows = Vec::new();
+    let mut delim = ',';
+    while lines.advance()? {
+        let line = lines.current();
+        if line.trim().is_empty() || line.trim_start().starts_with('#') {
+            continue;
+        }
+        let no = lines.line_no();
+        if columns.is_empty() {
+            delim = sniff_delimiter(line);
+        }
+        let fields =
+            split_fields(line, delim).map_err(|(c, m)| lines.error(format!("column {c}: {m}")))?;
+        if columns.is_empty() {
+            columns = vec![Vec::new(); fields.len()];
+            if !fields.iter().all(|f| f.text.trim().parse::<f64>().is_ok()) {
+                names = fields.iter().map(|f| f.text.to_string()).collect();
                 let mut seen = std::collections::HashSet::new();
                 for (i, n) in names.iter().enumerate() {
                     if n.is_empty() {
-                        return Err(IoError::Format {
-                            path: path.into(),
-                            line,
-                            message: format!("column {} has an empty header", i + 1),
-                        });
+                        return Err(lines.error(format!("column {} has an empty header", i + 1)));
                     }
                     if !seen.insert(n) {
-                        return Err(IoError::Format {
-                            path: path.into(),
-                            line,
-                            message: format!("duplicate column `{n}`"),
-                        });
+                        return Err(lines.error(format!("duplicate column `{n}`")));
                     }
                 }
                 continue;
             }
-            names = (1..=rec.len()).map(|i| format!("column{i}")).collect();
+            names = (1..=fields.len()).map(|i| format!("column{i}")).collect();
         }
-        for (j, cell) in rec.iter().enumerate() {
-            columns[j].push(parse_cell(path, line, j + 1, &names[j], cell)?);
+        if fields.len() != columns.len() {
+            return Err(lines.error(crate::csvline::field_count_message(
+                line,
+                fields.len(),
+                columns.len(),
+                "first row",
+            )));
         }
-        lines.push(line);
+        for (j, f) in fields.iter().enumerate() {
+            columns[j].push(parse_number(path, no, j + 1, &names[j], &f.text)?);
+        }
+        rows.push(no);
     }
-    if lines.is_empty() {
+    if rows.is_empty() {
         return Err(IoError::Content {
             path: path.into(),
             what: if names.is_empty() {
@@ -120,108 +94,8 @@ pub fn parse_numeric_table(path: &Path, text: &str) -> Result<NumericTable, IoEr
     Ok(NumericTable {
         names,
         columns,
-        lines,
+        lines: rows,
     })
-}
-
-fn csv_error(path: &Path, text: &str, e: csv::Error) -> IoError {
-    let line = e.position().map_or(0, |p| p.line());
-    let message = match e.kind() {
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => {
-            let raw = text
-                .lines()
-                .nth(line.saturating_sub(1) as usize)
-                .unwrap_or("")
-                .trim();
-            // one extra field per number, each split at a comma: the file uses decimal commas
-            let decimal_comma = *len == 2 * *expected_len
-                && raw
-                    .split(',')
-                    .collect::<Vec<_>>()
-                    .chunks(2)
-                    .all(|c| c.join(".").trim().parse::<f64>().is_ok());
-            if decimal_comma {
-                format!("`{raw}`: {len} fields where the first row has {expected_len}; this looks like a decimal comma: use `.` as the decimal separator")
-            } else {
-                format!("{len} fields where the first row has {expected_len}")
-            }
-        }
-        _ => e.to_string(),
-    };
-    IoError::Format {
-        path: path.into(),
-        line,
-        message,
-    }
-}
-
-/// Spike times in seconds: the first column (`time_s` or the only column), non-decreasing.
-pub fn read_spike_times(path: &Path) -> Result<Vec<f64>, IoError> {
-    let t = read_numeric_table(path)?;
-    let i = t
-        .names
-        .iter()
-        .position(|n| n == "time_s" || n == "spike_time_s")
-        .unwrap_or(0);
-    let times = t.columns[i].clone();
-    check_increasing(path, &t, i, false)?;
-    Ok(times)
-}
-
-/// A sampled trace: the time column (`time_s`, else the first) and the value column
-/// `value` (or the second column). Time must increase strictly.
-pub fn read_time_series(path: &Path, value: Option<&str>) -> Result<(Vec<f64>, Vec<f64>), IoError> {
-    let t = read_numeric_table(path)?;
-    if t.columns.len() < 2 {
-        return Err(IoError::Content {
-            path: path.into(),
-            what: "needs a time column and a value column".into(),
-        });
-    }
-    let ti = t.names.iter().position(|n| n == "time_s").unwrap_or(0);
-    let vi = match value {
-        Some(name) => t
-            .names
-            .iter()
-            .position(|n| n == name)
-            .ok_or_else(|| IoError::Content {
-                path: path.into(),
-                what: format!("no column `{name}` (columns: {})", t.names.join(", ")),
-            })?,
-        None => (0..t.columns.len())
-            .find(|&i| i != ti)
-            .expect("two columns"),
-    };
-    check_increasing(path, &t, ti, true)?;
-    Ok((t.columns[ti].clone(), t.columns[vi].clone()))
-}
-
-fn check_increasing(
-    path: &Path,
-    t: &NumericTable,
-    col: usize,
-    strict: bool,
-) -> Result<(), IoError> {
-    let c = &t.columns[col];
-    for i in 1..c.len() {
-        if c[i] < c[i - 1] || (strict && c[i] == c[i - 1]) {
-            return Err(IoError::Format {
-                path: path.into(),
-                line: t.lines[i],
-                message: format!(
-                    "`{}` must increase{}: {} follows {} (line {})",
-                    t.names[col],
-                    if strict { " strictly" } else { "" },
-                    c[i],
-                    c[i - 1],
-                    t.lines[i - 1]
-                ),
-            });
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -263,17 +137,6 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("no data rows"));
-    }
-
-    #[test]
-    fn time_must_increase_and_both_values_are_reported() {
-        let dir = std::env::temp_dir().join(format!("myolab-io-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("t.csv");
-        std::fs::write(&p, "time_s,v\n0,1\n0.2,1\n0.1,1\n").unwrap();
-        let e = read_time_series(&p, None).unwrap_err().to_string();
-        assert!(e.contains(":4:") && e.contains("0.1 follows 0.2"), "{e}");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     proptest! {

@@ -14,7 +14,9 @@
 //!   row after an untimed one is an error.
 //! - numbers follow [`crate::csvline::parse_number`].
 
-use crate::csvline::{parse_number, sniff_delimiter, split_fields, LineReader};
+use crate::csvline::{
+    field_count_message, parse_number, sniff_delimiter, split_fields, LineReader,
+};
 use crate::recording::{ChannelInfo, Format, Header, Role, RowSource, TimeCheck};
 use crate::units::{parse_unit, split_name_unit, Quantity};
 use crate::IoError;
@@ -314,21 +316,11 @@ impl<R: BufRead> RowSource for CsvSource<R> {
                 Err((c, m)) => return Err(self.lines.error(format!("column {c}: {m}"))),
             };
             if fields.len() != self.n_fields {
-                let raw = line.trim().to_string();
-                let looks_decimal = fields.len() > self.n_fields
-                    && line
-                        .as_bytes()
-                        .windows(3)
-                        .any(|w| w[0].is_ascii_digit() && w[1] == b',' && w[2].is_ascii_digit());
-                let hint = if looks_decimal {
-                    "; if this looks like a decimal comma, use `.` as the decimal separator"
-                } else {
-                    ""
-                };
-                return Err(self.lines.error(format!(
-                    "{} fields where the header has {}: `{raw}`{hint}",
+                return Err(self.lines.error(field_count_message(
+                    line,
                     fields.len(),
-                    self.n_fields
+                    self.n_fields,
+                    "header",
                 )));
             }
             let path = self.lines.path().to_path_buf();

@@ -190,6 +190,25 @@ pub fn parse_number(
     }
 }
 
+/// The message for a row whose field count differs from the header's, with a hint when
+/// the extra fields look like numbers split at decimal commas.
+pub fn field_count_message(line: &str, got: usize, want: usize, header: &str) -> String {
+    let looks_decimal = got > want
+        && line
+            .as_bytes()
+            .windows(3)
+            .any(|w| w[0].is_ascii_digit() && w[1] == b',' && w[2].is_ascii_digit());
+    let hint = if looks_decimal {
+        "; if this looks like a decimal comma, use `.` as the decimal separator"
+    } else {
+        ""
+    };
+    format!(
+        "`{}`: {got} fields where the {header} has {want}{hint}",
+        line.trim()
+    )
+}
+
 /// Pick the delimiter from a header line: tab, then semicolon, else comma.
 pub fn sniff_delimiter(header: &str) -> char {
     if header.contains('\t') {

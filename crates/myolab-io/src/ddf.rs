@@ -404,10 +404,11 @@ impl<R: BufRead> RowSource for DdfSource<R> {
             let f = tab_fields(line);
             let line_no = self.lines.line_no();
             if f.len() != self.n_fields {
-                return Err(self.lines.error(format!(
-                    "{} fields where the data header has {}",
+                return Err(self.lines.error(crate::csvline::field_count_message(
+                    line,
                     f.len(),
-                    self.n_fields
+                    self.n_fields,
+                    "data header",
                 )));
             }
             let path = self.lines.path().to_path_buf();

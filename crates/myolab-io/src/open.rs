@@ -153,7 +153,10 @@ pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
     }
     let mut warnings = header.warnings.clone();
     if stimulus_count > stimulus.len() {
-        warnings.push(format!("stimulus_times_s lists the first {} of {stimulus_count} stimuli", stimulus.len()));
+        warnings.push(format!(
+            "stimulus_times_s lists the first {} of {stimulus_count} stimuli",
+            stimulus.len()
+        ));
     }
     warnings.extend(source.final_warnings());
     if samples == 0 {
@@ -177,9 +180,12 @@ pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
     }
     if stim.is_empty() && !header.protocol.is_empty() {
         stimulus = protocol_stimulus_times(&header.protocol, last);
+        stimulus_count = stimulus.len();
+        last_stimulus = stimulus.last().copied().unwrap_or(f64::NAN);
     }
-    let stimulus_rate_hz = (stimulus.len() > 1)
-        .then(|| (stimulus.len() - 1) as f64 / (stimulus[stimulus.len() - 1] - stimulus[0]))
+    // rate over all stimuli, also those beyond the listed ones
+    let stimulus_rate_hz = (stimulus_count > 1)
+        .then(|| (stimulus_count - 1) as f64 / (last_stimulus - stimulus[0]))
         .filter(|r| r.is_finite());
     let mut trials: Vec<String> = header
         .channels

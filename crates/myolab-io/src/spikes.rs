@@ -62,9 +62,11 @@ pub fn read_spike_trials(
         let fields = split_fields(&line, *delim)
             .map_err(|(c, m)| lines.error(format!("column {c}: {m}")))?;
         if fields.len() != *width {
-            return Err(lines.error(format!(
-                "{} fields where the header has {width}",
-                fields.len()
+            return Err(lines.error(crate::csvline::field_count_message(
+                &line,
+                fields.len(),
+                *width,
+                "header",
             )));
         }
         let t = parse_number(path, no, time + 1, &names[*time], &fields[*time].text)? * factor;

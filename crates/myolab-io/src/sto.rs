@@ -169,10 +169,11 @@ impl<R: BufRead> RowSource for StoSource<R> {
             let f = fields(line);
             let line_no = self.lines.line_no();
             if f.len() != self.n_fields {
-                return Err(self.lines.error(format!(
-                    "{} fields where the labels have {}",
+                return Err(self.lines.error(crate::csvline::field_count_message(
+                    line,
                     f.len(),
-                    self.n_fields
+                    self.n_fields,
+                    "labels",
                 )));
             }
             let path = self.lines.path().to_path_buf();

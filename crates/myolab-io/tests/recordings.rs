@@ -257,7 +257,7 @@ fn bad_csv_input_names_file_line_column_and_value() {
     let cases = [
         (
             "time_s,force_N\n0,1\n0.1,2,3\n",
-            "bad.csv:3: 3 fields where the header has 2",
+            "bad.csv:3: `0.1,2,3`: 3 fields where the header has 2",
         ),
         (
             "time_s,force_N\n0,\"1\n",
@@ -364,7 +364,9 @@ fn bad_ddf_and_sto_input_is_refused_with_positions() {
     );
     let short_row = base.replacen("\n3\t1.6530\t", "\n3\t", 1);
     assert!(
-        e(&short_row).contains("x.ddf:24: 5 fields where the data header has 6"),
+        e(&short_row).contains(
+            "x.ddf:24: `3\t0.1300\t1.6500\t0.0000\t0`: 5 fields where the data header has 6"
+        ),
         "{}",
         e(&short_row)
     );

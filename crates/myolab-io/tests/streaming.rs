@@ -56,7 +56,14 @@ impl Read for Synthetic {
             }
             for _ in 0..256 {
                 let i = self.row;
-                writeln!(self.pending, "{},{:.4},{:.4},{}", i as f64 * 1e-3, 1.6 + (i % 977) as f64 * 1e-4, (i % 1013) as f64 * 0.1, u8::from(i % 100 == 0))?;
+                writeln!(
+                    self.pending,
+                    "{},{:.4},{:.4},{}",
+                    i as f64 * 1e-3,
+                    1.6 + (i % 977) as f64 * 1e-4,
+                    (i % 1013) as f64 * 0.1,
+                    u8::from(i % 100 == 0)
+                )?;
                 self.row += 1;
             }
             self.produced += self.pending.len() as u64;
@@ -71,17 +78,36 @@ impl Read for Synthetic {
 #[test]
 fn a_gibibyte_is_inspected_in_bounded_memory() {
     let total = 1u64 << 30;
-    let src = Synthetic { total, produced: 0, row: 0, pending: Vec::new(), at: 0 };
-    let source = CsvSource::new(BufReader::with_capacity(1 << 16, src), Path::new("synthetic.csv"), &ColumnMap::default()).unwrap();
+    let src = Synthetic {
+        total,
+        produced: 0,
+        row: 0,
+        pending: Vec::new(),
+        at: 0,
+    };
+    let source = CsvSource::new(
+        BufReader::with_capacity(1 << 16, src),
+        Path::new("synthetic.csv"),
+        &ColumnMap::default(),
+    )
+    .unwrap();
     let base = CURRENT.load(SeqCst);
     PEAK.store(base, SeqCst);
     let report = inspect(Box::new(source)).unwrap();
     let peak = PEAK.load(SeqCst) - base;
-    eprintln!("1 GiB: {} samples, {} stimuli, peak heap above baseline {} KiB", report.samples, report.stimulus_count, peak / 1024);
+    eprintln!(
+        "1 GiB: {} samples, {} stimuli, peak heap above baseline {} KiB",
+        report.samples,
+        report.stimulus_count,
+        peak / 1024
+    );
     assert!(report.samples > 25_000_000);
     // pulses at rows 0, 100, 200, …; the one at row 0 is high from the first sample and
     // has no rising edge in the record
-    assert_eq!(report.stimulus_count as u64, report.samples.div_ceil(100) - 1);
+    assert_eq!(
+        report.stimulus_count as u64,
+        report.samples.div_ceil(100) - 1
+    );
     assert_eq!(report.stimulus_times_s.len(), 10_000);
     assert!(peak < 2 << 20, "peak heap {} bytes", peak);
 }
@@ -90,14 +116,24 @@ fn a_gibibyte_is_inspected_in_bounded_memory() {
 fn import_streams_too() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("in.csv");
-    let mut src = Synthetic { total: 64 << 20, produced: 0, row: 0, pending: Vec::new(), at: 0 };
+    let mut src = Synthetic {
+        total: 64 << 20,
+        produced: 0,
+        row: 0,
+        pending: Vec::new(),
+        at: 0,
+    };
     std::io::copy(&mut src, &mut std::fs::File::create(&input).unwrap()).unwrap();
     let out = dir.path().join("out.csv");
     let base = CURRENT.load(SeqCst);
     PEAK.store(base, SeqCst);
     let r = import(&input, &ColumnMap::default(), &out).unwrap();
     let peak = PEAK.load(SeqCst) - base;
-    eprintln!("64 MiB import: {} samples, peak heap above baseline {} KiB", r.samples, peak / 1024);
+    eprintln!(
+        "64 MiB import: {} samples, peak heap above baseline {} KiB",
+        r.samples,
+        peak / 1024
+    );
     assert!(r.samples > 1_000_000);
     assert!(peak < 2 << 20, "peak heap {} bytes", peak);
 }
