@@ -376,10 +376,16 @@ fn import_writes_the_toolkit_recording_and_refuses_ambiguity() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(
-        text.starts_with("time_s,force_N,length_mm\n0,3.254,6.1137\n"),
+        text.starts_with("# source: figure6-7a.csv\n# source_format: csv\n# trial: 45\n"),
         "{}",
-        &text[..60]
+        &text[..80]
     );
+    let body: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .take(2)
+        .collect();
+    assert_eq!(body, ["time_s,force_N,length_mm", "0,3.254,6.1137"]);
     // a column map picks and names the roles
     let sto = dir.path().join("t49.sto");
     let o = myolab()
@@ -399,6 +405,7 @@ fn import_writes_the_toolkit_recording_and_refuses_ambiguity() {
     let sto_text = std::fs::read_to_string(&sto).unwrap();
     assert!(
         sto_text.contains("nRows=1500")
+            && sto_text.contains("source=figure6-7a.csv\n")
             && sto_text.contains("endheader\ntime_s\tforce_N\tlength_mm\n")
     );
     // several trials and no choice: an error, and no file

@@ -6,6 +6,9 @@
 //! or, failing that, its unit; its trial from trailing digits of a one-letter name
 //! (`F43`/`L43` → trial `43`). A column map overrides all of this.
 //!
+//! Comment lines `# key: value` above the header are read as metadata (muscle,
+//! condition, trial, source, …); `myolab import` writes them.
+//!
 //! Row policy, stated once here:
 //! - a row with a time value must have a number in every selected column (an empty cell is
 //!   an error naming line and column);
@@ -94,6 +97,8 @@ fn trial_of(name: &str) -> Option<String> {
 impl<R: BufRead> CsvSource<R> {
     pub fn new(reader: R, path: &Path, map: &ColumnMap) -> Result<Self, IoError> {
         let mut lines = LineReader::new(reader, path);
+        // comment lines `# key: value` before the header are metadata (myolab writes them)
+        let mut metadata = BTreeMap::new();
         let header_line = loop {
             match lines.next_line()? {
                 None => {
@@ -102,7 +107,13 @@ impl<R: BufRead> CsvSource<R> {
                         what: "the file is empty".into(),
                     })
                 }
-                Some(l) if l.trim().is_empty() || l.trim_start().starts_with('#') => continue,
+                Some(l) if l.trim_start().starts_with('#') => {
+                    if let Some((k, v)) = l.trim_start().trim_start_matches('#').split_once(':') {
+                        metadata.insert(k.trim().to_string(), v.trim().to_string());
+                    }
+                    continue;
+                }
+                Some(l) if l.trim().is_empty() => continue,
                 Some(l) => break l.to_string(),
             }
         };
@@ -279,7 +290,7 @@ impl<R: BufRead> CsvSource<R> {
             sample_rate_hz: None,
             channels,
             protocol: Vec::new(),
-            metadata: BTreeMap::new(),
+            metadata,
             warnings,
         };
         Ok(Self {

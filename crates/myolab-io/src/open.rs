@@ -312,16 +312,43 @@ pub fn import(input: &Path, map: &ColumnMap, out: &Path) -> Result<Imported, IoE
     } else {
         None
     };
+    // metadata travels with the recording: the source's, plus where it came from
+    let mut metadata = header.metadata.clone();
+    metadata.entry("source".into()).or_insert_with(|| {
+        input
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    });
+    let format_name = serde_json::to_value(header.format)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default();
+    metadata
+        .entry("source_format".into())
+        .or_insert(format_name);
+    if let Some(t) = trials.iter().next().or(map.trial.as_ref()) {
+        metadata.entry("trial".into()).or_insert_with(|| t.clone());
+    }
     let mut samples = 0u64;
     let mut failure: Option<IoError> = None;
     let written = write_atomic(out, |w| {
         let delim = match out_format {
             OutFormat::Csv => {
+                for (k, v) in &metadata {
+                    writeln!(w, "# {k}: {}", v.replace(['\n', '\r'], " / "))?;
+                }
                 writeln!(w, "{}", columns.join(","))?;
                 ","
             }
             OutFormat::Sto => {
-                write_sto_header(w, "myolab recording", &columns, rows.unwrap_or(0))?;
+                write_sto_header(
+                    w,
+                    "myolab recording",
+                    &columns,
+                    rows.unwrap_or(0),
+                    &metadata,
+                )?;
                 "\t"
             }
         };

@@ -38,6 +38,7 @@ impl<R: BufRead> StoSource<R> {
     pub fn new(reader: R, path: &Path) -> Result<Self, IoError> {
         let mut lines = LineReader::new(reader, path);
         let mut metadata = BTreeMap::new();
+        let mut rows_declared = None;
         let mut first = true;
         loop {
             let Some(l) = lines.next_line()? else {
@@ -51,8 +52,13 @@ impl<R: BufRead> StoSource<R> {
                 break;
             }
             if let Some((k, v)) = t.split_once('=') {
-                metadata.insert(k.trim().to_string(), v.trim().to_string());
-            } else if first && !t.is_empty() {
+                let k = k.trim();
+                if k == "nRows" {
+                    rows_declared = v.trim().parse().ok();
+                } else if !STORAGE_KEYS.contains(&k) {
+                    metadata.insert(k.to_string(), v.trim().to_string());
+                }
+            } else if first && !t.is_empty() && t != "myolab recording" {
                 metadata.insert("name".into(), t.to_string());
             }
             first = false;
@@ -128,7 +134,6 @@ impl<R: BufRead> StoSource<R> {
         if !unitless.is_empty() {
             warnings.push(format!("{} columns have no unit in their label and are kept as read (OpenSim's convention is SI: m, N, s): {}", unitless.len(), unitless.join(", ")));
         }
-        let rows_declared = metadata.get("nRows").and_then(|v| v.parse().ok());
         let header = Header {
             format: Format::OpensimStorage,
             path: path.into(),
@@ -202,18 +207,28 @@ impl<R: BufRead> RowSource for StoSource<R> {
     }
 }
 
-/// Write an OpenSim storage header for `rows` rows of the given labels (time first).
+/// Header keys that describe the storage layout, not the recording.
+const STORAGE_KEYS: [&str; 5] = ["version", "nRows", "nColumns", "inDegrees", "DataType"];
+
+/// Write an OpenSim storage header for `rows` rows of the given labels (time first), with
+/// the recording's metadata as further `key=value` lines (OpenSim skips keys it does not know).
 pub fn write_sto_header(
     w: &mut dyn Write,
     name: &str,
     labels: &[String],
     rows: u64,
+    metadata: &BTreeMap<String, String>,
 ) -> std::io::Result<()> {
     writeln!(w, "{name}")?;
     writeln!(w, "version=1")?;
     writeln!(w, "nRows={rows}")?;
     writeln!(w, "nColumns={}", labels.len())?;
     writeln!(w, "inDegrees=no")?;
+    for (k, v) in metadata {
+        if !STORAGE_KEYS.contains(&k.as_str()) && !k.contains('=') {
+            writeln!(w, "{k}={}", v.replace(['\n', '\r'], " / "))?;
+        }
+    }
     writeln!(w, "endheader")?;
     writeln!(w, "{}", labels.join("\t"))
 }

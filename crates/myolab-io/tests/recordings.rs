@@ -61,6 +61,12 @@ fn a_trial_or_a_column_map_selects_channels() {
     );
     assert_eq!(r.time_s.len(), 1500);
     assert_eq!(r.channel(Role::Length).unwrap().1[0], 6.1137);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t45.csv");
+    import(&herzog(), &map, &out).unwrap();
+    let back = read_recording(&out, &ColumnMap::default()).unwrap();
+    assert_eq!(back.header.metadata["trial"], "45");
+    assert_eq!(back.header.metadata["source"], "figure6-7a.csv");
     let mut map = ColumnMap::default();
     map.columns.insert("time".into(), "Time (s)".into());
     map.columns.insert("force".into(), "F49 (N)".into());
@@ -210,6 +216,14 @@ fn every_format_round_trips_through_csv_and_sto_exactly() {
             std::fs::read_to_string(&csv).unwrap(),
             std::fs::read_to_string(&csv2).unwrap()
         );
+        // metadata survives the CSV round trip
+        for (k, v) in &original.header.metadata {
+            assert_eq!(
+                from_csv.header.metadata.get(k),
+                Some(&v.replace('\n', " / ")),
+                "metadata `{k}`"
+            );
+        }
         let roles: Vec<Role> = from_sto.header.channels.iter().map(|c| c.role).collect();
         assert_eq!(
             roles,
