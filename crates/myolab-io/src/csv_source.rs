@@ -334,7 +334,7 @@ impl<R: BufRead> RowSource for CsvSource<R> {
                     "header",
                 )));
             }
-            let path = self.lines.path().to_path_buf();
+            let path = self.lines.path();
             let t_cell = &fields[self.time.index].text;
             if t_cell.trim().is_empty() {
                 let continuing: Vec<usize> = fields
@@ -353,7 +353,7 @@ impl<R: BufRead> RowSource for CsvSource<R> {
                 continue;
             }
             if let Some((first, _, _)) = &self.untimed {
-                return Err(IoError::Format { path, line: line_no, message: format!("a timed row follows rows without time (from line {first}); rows without a time value may only trail the table") });
+                return Err(IoError::Format { path: path.to_path_buf(), line: line_no, message: format!("a timed row follows rows without time (from line {first}); rows without a time value may only trail the table") });
             }
             row.clear();
             let t = parse_number(

@@ -411,7 +411,7 @@ impl<R: BufRead> RowSource for DdfSource<R> {
                     "data header",
                 )));
             }
-            let path = self.lines.path().to_path_buf();
+            let path = self.lines.path();
             row.clear();
             let sample = parse_number(
                 &path,

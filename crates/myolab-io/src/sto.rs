@@ -181,7 +181,7 @@ impl<R: BufRead> RowSource for StoSource<R> {
                     "labels",
                 )));
             }
-            let path = self.lines.path().to_path_buf();
+            let path = self.lines.path();
             row.clear();
             let t = parse_number(&path, line_no, 1, &self.labels[0], f[0])? * self.time_factor;
             self.time_check.check(&path, line_no, t)?;

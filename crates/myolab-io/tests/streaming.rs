@@ -56,12 +56,15 @@ impl Read for Synthetic {
             }
             for _ in 0..256 {
                 let i = self.row;
+                // integer formatting (same values): float formatting would dominate the run
                 writeln!(
                     self.pending,
-                    "{},{:.4},{:.4},{}",
-                    i as f64 * 1e-3,
-                    1.6 + (i % 977) as f64 * 1e-4,
-                    (i % 1013) as f64 * 0.1,
+                    "{}.{:03},1.{:04},{}.{},{}",
+                    i / 1000,
+                    i % 1000,
+                    6000 + i % 977,
+                    (i % 1013) / 10,
+                    (i % 1013) % 10,
                     u8::from(i % 100 == 0)
                 )?;
                 self.row += 1;
