@@ -183,6 +183,13 @@ pub enum LengthCfg {
         #[serde(default)]
         column: Option<String>,
     },
+    /// The length program of a lever file's protocol (its `Sine Wave` step), about the
+    /// recording's first length sample, or `operating_mm` when given.
+    Protocol {
+        path: PathBuf,
+        #[serde(default)]
+        operating_mm: Option<f64>,
+    },
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -528,6 +535,21 @@ impl Experiment {
                     let (t, l) = read_channel(&p, Role::Length, column.as_deref())?;
                     LengthProgram::sampled(t, l)
                         .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+                }
+                LengthCfg::Protocol { path, operating_mm } => {
+                    let p = resolve(dir, path);
+                    let rec = myolab_io::open::read_recording(&p, &ColumnMap::default())?;
+                    let op = match operating_mm {
+                        Some(v) => *v,
+                        None => rec.channel(Role::Length).and_then(|(_, v)| v.first().copied()).ok_or_else(|| {
+                            anyhow::anyhow!("{}: no length channel to take the operating length from; give `operating_mm`", p.display())
+                        })?,
+                    };
+                    myolab_io::recording::protocol_length_program(&rec.header.protocol, op)
+                        .map_err(cfg("boundary.length"))?
+                        .ok_or_else(|| {
+                            anyhow::anyhow!("{}: the protocol has no `Sine Wave` step", p.display())
+                        })?
                 }
             }),
             BoundaryCfg::Isotonic {

@@ -332,3 +332,33 @@ impl Recording {
             .map(|i| (&self.header.channels[i], self.data[i].as_slice()))
     }
 }
+
+/// The length program a protocol imposes: its first `Sine Wave` step as a work-loop sine
+/// about `operating_mm` (the length before the step), amplitude in mm (the lever's length
+/// unit), zero phase, for the step's cycles; `None` without a sine step. (Aurora protocols
+/// also have ramps and steps; they are not in the files myolab has seen.)
+pub fn protocol_length_program(
+    protocol: &[ProtocolStep],
+    operating_mm: f64,
+) -> Result<Option<myolab_core::signal::LengthProgram>, myolab_core::ParamError> {
+    for step in protocol {
+        if let ProtocolStep::SineWave {
+            start_s,
+            frequency_hz,
+            amplitude,
+            cycles,
+        } = step
+        {
+            return myolab_core::signal::LengthProgram::sine(
+                operating_mm,
+                *amplitude,
+                *frequency_hz,
+                *cycles,
+                0.0,
+                *start_s,
+            )
+            .map(Some);
+        }
+    }
+    Ok(None)
+}

@@ -447,3 +447,39 @@ proptest! {
         if let Ok(s) = DdfSource::new(bytes.as_slice(), Path::new(name)) { drain(s) }
     }
 }
+
+#[test]
+fn the_protocol_gives_the_length_program_the_lever_ran() {
+    let r = read_recording(&fixture("basic.ddf"), &ColumnMap::default()).unwrap();
+    let prog = myolab_io::recording::protocol_length_program(&r.header.protocol, 1.65)
+        .unwrap()
+        .unwrap();
+    // Sine Wave 28 Hz, 3.15, 6 cycles, starting 0.03 s (waits 0.01 + 0.02)
+    assert_eq!(prog.eval(0.0).0, 1.65);
+    let quarter = 0.03 + 0.25 / 28.0;
+    assert!((prog.eval(quarter).0 - (1.65 + 3.15)).abs() < 1e-9);
+    assert_eq!(prog.eval(1.0), (1.65, 0.0));
+    let none = read_recording(&fixture("no-protocol.ddf"), &ColumnMap::default()).unwrap();
+    assert!(
+        myolab_io::recording::protocol_length_program(&none.header.protocol, 1.65)
+            .unwrap()
+            .is_none()
+    );
+}
+
+#[test]
+fn a_mapped_column_that_is_absent_is_named() {
+    let mut map = ColumnMap::default();
+    map.columns.insert("force".into(), "F99 (N)".into());
+    let e = read_recording(&herzog(), &map).unwrap_err().to_string();
+    assert!(
+        e.contains("figure6-7a.csv: no column `F99 (N)` (columns: Time (s), F43 (N)"),
+        "{e}"
+    );
+    let mut map = ColumnMap::default();
+    map.columns.insert("torque".into(), "F43 (N)".into());
+    assert!(read_recording(&herzog(), &map)
+        .unwrap_err()
+        .to_string()
+        .contains("unknown role `torque`"));
+}

@@ -122,10 +122,12 @@ impl LengthProgram {
                 let tau = t - start_s;
                 if tau < 0.0 || tau >= cycles / frequency_hz {
                     // before and after the loop the phase is φ (mod 2π) only for whole cycles
+                    // after the loop only the fractional cycle matters; whole cycles end
+                    // exactly where they began (sin(2πn) is not exactly 0 in floating point)
                     let ph = if tau < 0.0 {
                         *phase_rad
                     } else {
-                        2.0 * PI * cycles + phase_rad
+                        2.0 * PI * cycles.fract() + phase_rad
                     };
                     (operating_mm + amplitude_mm * ph.sin(), 0.0)
                 } else {
