@@ -261,11 +261,11 @@ impl<R: BufRead> CsvSource<R> {
                     });
                 }
             }
-            for i in 0..names.len() {
+            for (i, name) in names.iter().enumerate() {
                 if i == time_index {
                     continue;
                 }
-                let base = split_name_unit(&names[i]).0;
+                let base = split_name_unit(name).0;
                 if let Some(t) = &map.trial {
                     if trial_of(&base).as_deref() != Some(t) {
                         continue;
@@ -357,17 +357,17 @@ impl<R: BufRead> RowSource for CsvSource<R> {
             }
             row.clear();
             let t = parse_number(
-                &path,
+                path,
                 line_no,
                 self.time.index + 1,
                 &self.all_names[self.time.index],
                 t_cell,
             )? * self.time.factor;
-            self.time_check.check(&path, line_no, t)?;
+            self.time_check.check(path, line_no, t)?;
             row.push(t);
             for s in &self.selected {
                 let v = parse_number(
-                    &path,
+                    path,
                     line_no,
                     s.index + 1,
                     &self.all_names[s.index],

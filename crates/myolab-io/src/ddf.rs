@@ -252,7 +252,7 @@ impl<R: BufRead> DdfSource<R> {
                 layout_error("no `Sample Frequency (Hz):` line")
             }
         })?;
-        if !(rate > 0.0) {
+        if rate <= 0.0 {
             return Err(IoError::Content {
                 path: path.into(),
                 what: format!("sample frequency {rate} Hz must be > 0"),
@@ -414,17 +414,17 @@ impl<R: BufRead> RowSource for DdfSource<R> {
             let path = self.lines.path();
             row.clear();
             let sample = parse_number(
-                &path,
+                path,
                 line_no,
                 self.sample_col + 1,
                 "Sample",
                 f[self.sample_col],
             )?;
             let t = sample / self.rate;
-            self.time_check.check(&path, line_no, t)?;
+            self.time_check.check(path, line_no, t)?;
             row.push(t);
             for &(i, scale, offset) in &self.columns {
-                let volts = parse_number(&path, line_no, i + 1, &self.names[i], f[i])?;
+                let volts = parse_number(path, line_no, i + 1, &self.names[i], f[i])?;
                 // Stim is already 0/1 (scale 1, offset 0)
                 row.push((volts + offset) * scale);
             }

@@ -183,12 +183,12 @@ impl<R: BufRead> RowSource for StoSource<R> {
             }
             let path = self.lines.path();
             row.clear();
-            let t = parse_number(&path, line_no, 1, &self.labels[0], f[0])? * self.time_factor;
-            self.time_check.check(&path, line_no, t)?;
+            let t = parse_number(path, line_no, 1, &self.labels[0], f[0])? * self.time_factor;
+            self.time_check.check(path, line_no, t)?;
             row.push(t);
             for (j, factor) in self.factors.iter().enumerate() {
                 row.push(
-                    parse_number(&path, line_no, j + 2, &self.labels[j + 1], f[j + 1])? * factor,
+                    parse_number(path, line_no, j + 2, &self.labels[j + 1], f[j + 1])? * factor,
                 );
             }
             self.rows_read += 1;

@@ -65,7 +65,7 @@ impl Read for Synthetic {
                     6000 + i % 977,
                     (i % 1013) / 10,
                     (i % 1013) % 10,
-                    u8::from(i % 100 == 0)
+                    u8::from(i.is_multiple_of(100))
                 )?;
                 self.row += 1;
             }

@@ -9,6 +9,9 @@
 //! All p-values are two-sided for t-tests and upper-tail for F and χ², computed from survival
 //! functions (no `1 − cdf` cancellation).
 
+// Matrix code indexes like the formulas it implements.
+#![allow(clippy::needless_range_loop)]
+
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, StudentsT};
 use thiserror::Error;
