@@ -15,7 +15,16 @@ pub fn read_spike_trials(
 ) -> Result<BTreeMap<String, Vec<f64>>, IoError> {
     let mut lines = LineReader::new(reader, path);
     let mut out: BTreeMap<String, Vec<(f64, u64)>> = BTreeMap::new();
-    let mut layout: Option<(char, usize, Option<usize>, f64, usize, Vec<String>)> = None;
+    /// Column layout, fixed by the first line.
+    struct Layout {
+        delim: char,
+        time: usize,
+        trial: Option<usize>,
+        factor: f64,
+        width: usize,
+        names: Vec<String>,
+    }
+    let mut layout: Option<Layout> = None;
     while let Some(line) = lines.next_line()? {
         let line = line.to_string();
         if line.trim().is_empty() || line.trim_start().starts_with('#') {
@@ -29,14 +38,14 @@ pub fn read_spike_trials(
             let names: Vec<String> = fields.iter().map(|f| f.text.to_string()).collect();
             if names.iter().all(|n| n.parse::<f64>().is_ok()) {
                 // no header: one column of seconds
-                layout = Some((
+                layout = Some(Layout {
                     delim,
-                    0,
-                    None,
-                    1.0,
-                    names.len(),
-                    (1..=names.len()).map(|i| format!("column{i}")).collect(),
-                ));
+                    time: 0,
+                    trial: None,
+                    factor: 1.0,
+                    width: names.len(),
+                    names: (1..=names.len()).map(|i| format!("column{i}")).collect(),
+                });
             } else {
                 let trial = names.iter().position(|n| n.eq_ignore_ascii_case("trial"));
                 let time = names
@@ -54,11 +63,25 @@ pub fn read_spike_trials(
                         )))
                     }
                 };
-                layout = Some((delim, time, trial, factor, names.len(), names));
+                layout = Some(Layout {
+                    delim,
+                    time,
+                    trial,
+                    factor,
+                    width: names.len(),
+                    names,
+                });
                 continue;
             }
         }
-        let (delim, time, trial, factor, width, names) = layout.as_ref().expect("set above");
+        let Layout {
+            delim,
+            time,
+            trial,
+            factor,
+            width,
+            names,
+        } = layout.as_ref().expect("set above");
         let fields = split_fields(&line, *delim)
             .map_err(|(c, m)| lines.error(format!("column {c}: {m}")))?;
         if fields.len() != *width {

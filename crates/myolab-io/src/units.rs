@@ -68,15 +68,11 @@ pub fn split_name_unit(header: &str) -> (String, Option<String>) {
             );
         }
     }
+    if let Some(base) = h.strip_suffix("_mm_per_s") {
+        return (base.to_string(), Some("mm/s".into()));
+    }
     if let Some(i) = h.rfind('_') {
         let suffix = &h[i + 1..];
-        let suffix = if suffix == "per" { "" } else { suffix };
-        if h.ends_with("_mm_per_s") {
-            return (
-                h[..h.len() - "_mm_per_s".len()].to_string(),
-                Some("mm/s".into()),
-            );
-        }
         if parse_unit(suffix).is_some() && suffix != "1" && suffix != "-" {
             return (h[..i].to_string(), Some(suffix.to_string()));
         }
