@@ -1,0 +1,457 @@
+//! # myolab-fit
+//!
+//! [`levenberg_marquardt`]: nonlinear least squares for the small problems of muscle-model
+//! fitting (a few to a few tens of parameters, up to ~10⁵ residuals), with
+//! - **bounds by reparametrisation**: a positive parameter is `p = exp(q)`, an interval
+//!   parameter `p = lo + (hi − lo)/(1 + exp(−q))`; the search runs over unbounded `q`, so
+//!   every trial point is feasible;
+//! - **Marquardt's scaled damping** `(JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀr`, λ divided by 3 after an
+//!   accepted step and multiplied by 4 after a rejected one;
+//! - **uncertainty** at the solution in the original parameters: covariance
+//!   `s²·(J_pᵀJ_p)⁻¹` with `s² = Σr²/(m − n)`, standard errors and the correlation matrix.
+//!
+//! The Jacobian is a forward difference unless the problem supplies one. The same algorithm
+//! as Octave's `leasqr`, which Blümel et al. (2012) used, in its standard form (Marquardt
+//! 1963; Press et al., *Numerical Recipes*, §15.5).
+
+// Matrix code indexes like the formulas it implements.
+#![allow(clippy::needless_range_loop)]
+
+pub mod activation;
+
+use serde::Serialize;
+use thiserror::Error;
+
+/// A least-squares problem: residuals `r(p)` to be driven to zero in the squared sense.
+pub trait Residuals {
+    fn n_residuals(&self) -> usize;
+    /// Fill `r` (length `n_residuals`) at parameters `p`.
+    fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String>;
+}
+
+/// Bounds of one parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Bound {
+    Free,
+    Positive,
+    Interval(f64, f64),
+}
+
+impl Bound {
+    fn to_internal(self, p: f64) -> f64 {
+        match self {
+            Bound::Free => p,
+            Bound::Positive => p.ln(),
+            Bound::Interval(lo, hi) => {
+                let u = (p - lo) / (hi - lo);
+                (u / (1.0 - u)).ln()
+            }
+        }
+    }
+    /// Parameter and `dp/dq` at internal value `q`.
+    fn to_external(self, q: f64) -> (f64, f64) {
+        match self {
+            Bound::Free => (q, 1.0),
+            Bound::Positive => {
+                let e = q.exp();
+                (e, e)
+            }
+            Bound::Interval(lo, hi) => {
+                let s = 1.0 / (1.0 + (-q).exp());
+                (lo + (hi - lo) * s, (hi - lo) * s * (1.0 - s))
+            }
+        }
+    }
+    fn admits(self, p: f64) -> bool {
+        match self {
+            Bound::Free => p.is_finite(),
+            Bound::Positive => p.is_finite() && p > 0.0,
+            Bound::Interval(lo, hi) => lo < hi && p > lo && p < hi,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    pub max_iterations: usize,
+    /// Stop when the relative decrease of the cost is below this.
+    pub ftol: f64,
+    /// Stop when the relative step in the internal parameters is below this.
+    pub xtol: f64,
+    /// Relative step of the forward-difference Jacobian.
+    pub fd_step: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            max_iterations: 200,
+            ftol: 1e-12,
+            xtol: 1e-10,
+            fd_step: 1e-7,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FitError {
+    #[error("parameter {index}: initial value {value} is outside its bounds {bound:?}")]
+    InitialOutOfBounds {
+        index: usize,
+        value: f64,
+        bound: Bound,
+    },
+    #[error("{params} parameters but {bounds} bounds")]
+    BoundsLength { params: usize, bounds: usize },
+    #[error("the residuals could not be evaluated at the initial parameters: {0}")]
+    Initial(String),
+    #[error("the residuals are not finite at the initial parameters")]
+    NonFinite,
+    #[error("{residuals} residuals cannot determine {params} parameters")]
+    Underdetermined { residuals: usize, params: usize },
+}
+
+/// The result of a fit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fit {
+    pub params: Vec<f64>,
+    /// Standard errors (NaN where the Jacobian is rank-deficient).
+    pub std_errors: Vec<f64>,
+    pub correlation: Vec<Vec<f64>>,
+    /// `Σ r²` at the solution.
+    pub sum_squares: f64,
+    /// `sqrt(Σ r² / m)`.
+    pub rmse: f64,
+    pub iterations: usize,
+    pub converged: bool,
+    pub reason: &'static str,
+}
+
+struct Internal<'a, P: Residuals + ?Sized> {
+    problem: &'a P,
+    bounds: &'a [Bound],
+}
+
+impl<P: Residuals + ?Sized> Internal<'_, P> {
+    fn external(&self, q: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        q.iter()
+            .zip(self.bounds)
+            .map(|(&q, b)| b.to_external(q))
+            .unzip()
+    }
+    fn eval(&self, q: &[f64], r: &mut [f64]) -> Option<f64> {
+        let (p, _) = self.external(q);
+        self.problem.residuals(&p, r).ok()?;
+        let s: f64 = r.iter().map(|x| x * x).sum();
+        s.is_finite().then_some(s)
+    }
+    /// Jacobian with respect to the *external* parameters (row-major m × n), by forward
+    /// differences in the external parameters.
+    fn jacobian_p(&self, p: &[f64], r0: &[f64], h_rel: f64) -> Option<Vec<f64>> {
+        let (m, n) = (r0.len(), p.len());
+        let mut j = vec![0.0; m * n];
+        let mut r1 = vec![0.0; m];
+        for k in 0..n {
+            let h = h_rel * p[k].abs().max(1e-8);
+            let mut pk = p.to_vec();
+            pk[k] += h;
+            self.problem.residuals(&pk, &mut r1).ok()?;
+            for i in 0..m {
+                j[i * n + k] = (r1[i] - r0[i]) / h;
+            }
+        }
+        j.iter().all(|x| x.is_finite()).then_some(j)
+    }
+}
+
+/// Minimise `Σ r(p)²` from `initial` within `bounds`.
+pub fn levenberg_marquardt<P: Residuals + ?Sized>(
+    problem: &P,
+    initial: &[f64],
+    bounds: &[Bound],
+    opts: Options,
+) -> Result<Fit, FitError> {
+    let n = initial.len();
+    let m = problem.n_residuals();
+    if bounds.len() != n {
+        return Err(FitError::BoundsLength {
+            params: n,
+            bounds: bounds.len(),
+        });
+    }
+    if m < n {
+        return Err(FitError::Underdetermined {
+            residuals: m,
+            params: n,
+        });
+    }
+    for (i, (&v, &b)) in initial.iter().zip(bounds).enumerate() {
+        if !b.admits(v) {
+            return Err(FitError::InitialOutOfBounds {
+                index: i,
+                value: v,
+                bound: b,
+            });
+        }
+    }
+    let sys = Internal { problem, bounds };
+    let mut q: Vec<f64> = initial
+        .iter()
+        .zip(bounds)
+        .map(|(&p, b)| b.to_internal(p))
+        .collect();
+    let mut r = vec![0.0; m];
+    problem
+        .residuals(initial, &mut r)
+        .map_err(FitError::Initial)?;
+    let mut cost = r.iter().map(|x| x * x).sum::<f64>();
+    if !cost.is_finite() {
+        return Err(FitError::NonFinite);
+    }
+    let mut lambda = 1e-3;
+    let mut reason = "iteration limit";
+    let mut converged = false;
+    let mut iterations = 0;
+    let mut r_try = vec![0.0; m];
+    'outer: while iterations < opts.max_iterations {
+        iterations += 1;
+        let (p, dpdq) = sys.external(&q);
+        let Some(jp) = sys.jacobian_p(&p, &r, opts.fd_step) else {
+            reason = "Jacobian not finite";
+            break;
+        };
+        // J_q = J_p · diag(dp/dq); normal equations
+        let mut a = vec![vec![0.0; n]; n];
+        let mut g = vec![0.0; n];
+        for i in 0..m {
+            for k in 0..n {
+                let jk = jp[i * n + k] * dpdq[k];
+                g[k] += jk * r[i];
+                for l in 0..=k {
+                    a[k][l] += jk * jp[i * n + l] * dpdq[l];
+                }
+            }
+        }
+        for k in 0..n {
+            for l in 0..k {
+                a[l][k] = a[k][l];
+            }
+        }
+        if g.iter().all(|x| x.abs() < 1e-300) {
+            converged = true;
+            reason = "zero gradient";
+            break;
+        }
+        loop {
+            let mut damped = a.clone();
+            for k in 0..n {
+                damped[k][k] += lambda * a[k][k].max(1e-12);
+            }
+            let rhs: Vec<f64> = g.iter().map(|x| -x).collect();
+            let Some(delta) = solve(damped, rhs) else {
+                lambda *= 4.0;
+                if lambda > 1e16 {
+                    reason = "singular normal equations";
+                    break 'outer;
+                }
+                continue;
+            };
+            let q_try: Vec<f64> = q.iter().zip(&delta).map(|(a, d)| a + d).collect();
+            match sys.eval(&q_try, &mut r_try) {
+                Some(c) if c < cost => {
+                    let rel_f = (cost - c) / cost.max(1e-300);
+                    let step = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
+                    let size = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    q = q_try;
+                    std::mem::swap(&mut r, &mut r_try);
+                    cost = c;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    if rel_f < opts.ftol {
+                        converged = true;
+                        reason = "relative cost change below ftol";
+                        break 'outer;
+                    }
+                    if step < opts.xtol * (size + opts.xtol) {
+                        converged = true;
+                        reason = "step below xtol";
+                        break 'outer;
+                    }
+                    break;
+                }
+                _ => {
+                    lambda *= 4.0;
+                    if lambda > 1e16 {
+                        // no decrease possible along any damped direction: a minimum
+                        converged = true;
+                        reason = "no further decrease";
+                        break 'outer;
+                    }
+                }
+            }
+        }
+    }
+    let (p, _) = sys.external(&q);
+    let (std_errors, correlation) = uncertainty(&sys, &p, &r, m, cost, opts.fd_step);
+    Ok(Fit {
+        params: p,
+        std_errors,
+        correlation,
+        sum_squares: cost,
+        rmse: (cost / m as f64).sqrt(),
+        iterations,
+        converged,
+        reason,
+    })
+}
+
+fn uncertainty<P: Residuals + ?Sized>(
+    sys: &Internal<'_, P>,
+    p: &[f64],
+    r: &[f64],
+    m: usize,
+    cost: f64,
+    h: f64,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let n = p.len();
+    let nan = (vec![f64::NAN; n], vec![vec![f64::NAN; n]; n]);
+    let Some(jp) = sys.jacobian_p(p, r, h) else {
+        return nan;
+    };
+    let mut a = vec![vec![0.0; n]; n];
+    for i in 0..m {
+        for k in 0..n {
+            for l in 0..n {
+                a[k][l] += jp[i * n + k] * jp[i * n + l];
+            }
+        }
+    }
+    let Some(inv) = invert(a) else { return nan };
+    let s2 = if m > n {
+        cost / (m - n) as f64
+    } else {
+        f64::NAN
+    };
+    let se: Vec<f64> = (0..n).map(|k| (s2 * inv[k][k]).sqrt()).collect();
+    let corr = (0..n)
+        .map(|k| {
+            (0..n)
+                .map(|l| inv[k][l] / (inv[k][k] * inv[l][l]).sqrt())
+                .collect()
+        })
+        .collect();
+    (se, corr)
+}
+
+/// Gaussian elimination with partial pivoting.
+fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    for c in 0..n {
+        let piv = (c..n).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))?;
+        if a[piv][c].abs() < 1e-300 || !a[piv][c].is_finite() {
+            return None;
+        }
+        a.swap(c, piv);
+        b.swap(c, piv);
+        for row in c + 1..n {
+            let f = a[row][c] / a[c][c];
+            for col in c..n {
+                a[row][col] -= f * a[c][col];
+            }
+            b[row] -= f * b[c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for row in (0..n).rev() {
+        let s: f64 = (row + 1..n).map(|col| a[row][col] * x[col]).sum();
+        x[row] = (b[row] - s) / a[row][row];
+    }
+    Some(x)
+}
+
+fn invert(a: Vec<Vec<f64>>) -> Option<Vec<Vec<f64>>> {
+    let n = a.len();
+    let mut cols = Vec::with_capacity(n);
+    for k in 0..n {
+        let mut e = vec![0.0; n];
+        e[k] = 1.0;
+        cols.push(solve(a.clone(), e)?);
+    }
+    Some(
+        (0..n)
+            .map(|i| (0..n).map(|j| cols[j][i]).collect())
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reparametrisation_round_trips() {
+        for b in [Bound::Free, Bound::Positive, Bound::Interval(0.9, 1.0)] {
+            for p in [0.95, 0.9999, 0.91] {
+                let (back, d) = b.to_external(b.to_internal(p));
+                assert!((back - p).abs() < 1e-12, "{b:?} {p}");
+                let q = b.to_internal(p);
+                let fd = (b.to_external(q + 1e-7).0 - b.to_external(q - 1e-7).0) / 2e-7;
+                assert!((fd - d).abs() < 1e-6 * d.abs().max(1e-3));
+            }
+        }
+    }
+
+    #[test]
+    fn rosenbrock_converges() {
+        struct Rosen;
+        impl Residuals for Rosen {
+            fn n_residuals(&self) -> usize {
+                2
+            }
+            fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String> {
+                r[0] = 10.0 * (p[1] - p[0] * p[0]);
+                r[1] = 1.0 - p[0];
+                Ok(())
+            }
+        }
+        let f = levenberg_marquardt(
+            &Rosen,
+            &[-1.2, 1.0],
+            &[Bound::Free, Bound::Free],
+            Options::default(),
+        )
+        .unwrap();
+        assert!(f.converged, "{}", f.reason);
+        assert!(
+            (f.params[0] - 1.0).abs() < 1e-6 && (f.params[1] - 1.0).abs() < 1e-6,
+            "{:?}",
+            f.params
+        );
+    }
+
+    #[test]
+    fn bad_starts_are_refused() {
+        struct One;
+        impl Residuals for One {
+            fn n_residuals(&self) -> usize {
+                1
+            }
+            fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String> {
+                r[0] = p[0];
+                Ok(())
+            }
+        }
+        assert!(matches!(
+            levenberg_marquardt(&One, &[-1.0], &[Bound::Positive], Options::default()),
+            Err(FitError::InitialOutOfBounds { index: 0, .. })
+        ));
+        assert!(matches!(
+            levenberg_marquardt(
+                &One,
+                &[1.0, 1.0],
+                &[Bound::Free, Bound::Free],
+                Options::default()
+            ),
+            Err(FitError::Underdetermined { .. })
+        ));
+    }
+}
