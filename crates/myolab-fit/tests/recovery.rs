@@ -1,4 +1,5 @@
 //! Fitters recover known parameters from noisy data, for several seeds, with honest errors.
+#![allow(clippy::needless_range_loop)] // index loops over parallel arrays read more plainly here
 
 use myolab_core::boundary::Boundary;
 use myolab_core::model::presets::{stick_insect, STICK_INSECT_SET_LENGTH_MM};
