@@ -17,9 +17,7 @@
 //!   row after an untimed one is an error.
 //! - numbers follow [`crate::csvline::parse_number`].
 
-use crate::csvline::{
-    field_count_message, parse_number, sniff_delimiter, split_fields, LineReader,
-};
+use crate::csvline::{parse_number, sniff_delimiter, split_fields, LineReader};
 use crate::recording::{ChannelInfo, Format, Header, Role, RowSource, TimeCheck};
 use crate::units::{parse_unit, split_name_unit, Quantity};
 use crate::IoError;
@@ -314,26 +312,17 @@ impl<R: BufRead> RowSource for CsvSource<R> {
 
     fn next_row(&mut self, row: &mut Vec<f64>) -> Result<bool, IoError> {
         loop {
-            if !self.lines.advance()? {
+            if !self.lines.next_nonblank()? {
                 return Ok(false);
             }
             let line = self.lines.current();
             let line_no = self.lines.line_no();
-            if line.trim().is_empty() {
-                continue;
-            }
             let fields = match split_fields(line, self.delim) {
                 Ok(f) => f,
                 Err((c, m)) => return Err(self.lines.error(format!("column {c}: {m}"))),
             };
-            if fields.len() != self.n_fields {
-                return Err(self.lines.error(field_count_message(
-                    line,
-                    fields.len(),
-                    self.n_fields,
-                    "header",
-                )));
-            }
+            self.lines
+                .check_width(fields.len(), self.n_fields, "header")?;
             let path = self.lines.path();
             let t_cell = &fields[self.time.index].text;
             if t_cell.trim().is_empty() {

@@ -150,6 +150,25 @@ impl<R: BufRead> LineReader<R> {
         }
     }
 
+    /// Advance to the next line that is not blank; `false` at the end of the input.
+    pub fn next_nonblank(&mut self) -> Result<bool, IoError> {
+        while self.advance()? {
+            if !self.current().trim().is_empty() {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
+    /// Error unless the current line has `want` fields (`header` names what set `want`).
+    pub fn check_width(&self, got: usize, want: usize, header: &str) -> Result<(), IoError> {
+        if got == want {
+            Ok(())
+        } else {
+            Err(self.error(field_count_message(self.current(), got, want, header)))
+        }
+    }
+
     pub fn error(&self, message: String) -> IoError {
         IoError::Format {
             path: self.path.clone(),

@@ -393,42 +393,31 @@ impl<R: BufRead> RowSource for DdfSource<R> {
     }
 
     fn next_row(&mut self, row: &mut Vec<f64>) -> Result<bool, IoError> {
-        loop {
-            if !self.lines.advance()? {
-                return Ok(false);
-            }
-            let line = self.lines.current();
-            if line.trim().is_empty() {
-                continue;
-            }
-            let f = tab_fields(line);
-            let line_no = self.lines.line_no();
-            if f.len() != self.n_fields {
-                return Err(self.lines.error(crate::csvline::field_count_message(
-                    line,
-                    f.len(),
-                    self.n_fields,
-                    "data header",
-                )));
-            }
-            let path = self.lines.path();
-            row.clear();
-            let sample = parse_number(
-                path,
-                line_no,
-                self.sample_col + 1,
-                "Sample",
-                f[self.sample_col],
-            )?;
-            let t = sample / self.rate;
-            self.time_check.check(path, line_no, t)?;
-            row.push(t);
-            for &(i, scale, offset) in &self.columns {
-                let volts = parse_number(path, line_no, i + 1, &self.names[i], f[i])?;
-                // Stim is already 0/1 (scale 1, offset 0)
-                row.push((volts + offset) * scale);
-            }
-            return Ok(true);
+        if !self.lines.next_nonblank()? {
+            return Ok(false);
         }
+        let line = self.lines.current();
+        let f = tab_fields(line);
+        let line_no = self.lines.line_no();
+        self.lines
+            .check_width(f.len(), self.n_fields, "data header")?;
+        let path = self.lines.path();
+        row.clear();
+        let sample = parse_number(
+            path,
+            line_no,
+            self.sample_col + 1,
+            "Sample",
+            f[self.sample_col],
+        )?;
+        let t = sample / self.rate;
+        self.time_check.check(path, line_no, t)?;
+        row.push(t);
+        for &(i, scale, offset) in &self.columns {
+            let volts = parse_number(path, line_no, i + 1, &self.names[i], f[i])?;
+            // Stim is already 0/1 (scale 1, offset 0)
+            row.push((volts + offset) * scale);
+        }
+        Ok(true)
     }
 }

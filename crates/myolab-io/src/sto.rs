@@ -163,37 +163,23 @@ impl<R: BufRead> RowSource for StoSource<R> {
     }
 
     fn next_row(&mut self, row: &mut Vec<f64>) -> Result<bool, IoError> {
-        loop {
-            if !self.lines.advance()? {
-                return Ok(false);
-            }
-            let line = self.lines.current();
-            if line.trim().is_empty() {
-                continue;
-            }
-            let f = fields(line);
-            let line_no = self.lines.line_no();
-            if f.len() != self.n_fields {
-                return Err(self.lines.error(crate::csvline::field_count_message(
-                    line,
-                    f.len(),
-                    self.n_fields,
-                    "labels",
-                )));
-            }
-            let path = self.lines.path();
-            row.clear();
-            let t = parse_number(path, line_no, 1, &self.labels[0], f[0])? * self.time_factor;
-            self.time_check.check(path, line_no, t)?;
-            row.push(t);
-            for (j, factor) in self.factors.iter().enumerate() {
-                row.push(
-                    parse_number(path, line_no, j + 2, &self.labels[j + 1], f[j + 1])? * factor,
-                );
-            }
-            self.rows_read += 1;
-            return Ok(true);
+        if !self.lines.next_nonblank()? {
+            return Ok(false);
         }
+        let line = self.lines.current();
+        let f = fields(line);
+        let line_no = self.lines.line_no();
+        self.lines.check_width(f.len(), self.n_fields, "labels")?;
+        let path = self.lines.path();
+        row.clear();
+        let t = parse_number(path, line_no, 1, &self.labels[0], f[0])? * self.time_factor;
+        self.time_check.check(path, line_no, t)?;
+        row.push(t);
+        for (j, factor) in self.factors.iter().enumerate() {
+            row.push(parse_number(path, line_no, j + 2, &self.labels[j + 1], f[j + 1])? * factor);
+        }
+        self.rows_read += 1;
+        Ok(true)
     }
 
     fn final_warnings(&mut self) -> Vec<String> {
