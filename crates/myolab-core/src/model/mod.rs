@@ -5,6 +5,7 @@
 //! phase of the servo lever).
 
 pub mod four_element;
+pub mod mujoco;
 pub mod presets;
 pub mod two_element;
 
