@@ -106,6 +106,28 @@ fn benches(c: &mut Criterion) {
     g.bench_function("stick_insect_massless_rk4_1ms_isometric", |b| {
         b.iter(|| simulate(&massless, &mut Rk4::new(1e-3).unwrap(), &proto_i(&iso_i)).unwrap())
     });
+    // MuJoCo's muscle, rigid tendon, Euler at 1 ms: the same loop the reference harness ran
+    let mj = myolab_core::model::mujoco::MujocoMuscle::new(
+        [0.75, 1.05, 1000.0, 200.0, 0.5, 1.6, 10.0, 1.3, 1.2],
+        [0.275, 0.305],
+        1.0,
+    )
+    .unwrap();
+    g.bench_function("mujoco_muscle_euler_1ms_sine", |b| {
+        b.iter(|| {
+            myolab_core::model::mujoco::euler_rollout(
+                &mj,
+                &[0.015, 0.06, 0.0],
+                1e-3,
+                1000,
+                |t| {
+                    let w = 2.0 * std::f64::consts::PI;
+                    (0.30 + 0.02 * (w * t).sin(), 0.02 * w * (w * t).cos())
+                },
+                |_| 0.5,
+            )
+        })
+    });
     g.finish();
 }
 

@@ -147,6 +147,7 @@ impl MujocoMuscle {
                 return Err(ParamError::new(NAMES[i], *v, "must be finite"));
             }
         }
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // also rejects NaN
         if !(lengthrange[1] > lengthrange[0]) {
             return Err(ParamError::new(
                 "lengthrange1",
