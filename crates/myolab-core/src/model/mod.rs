@@ -4,6 +4,7 @@
 //! a [`Drive`]: a prescribed muscle(-tendon) length or a prescribed force (the isotonic
 //! phase of the servo lever).
 
+pub mod degroote;
 pub mod four_element;
 pub mod mujoco;
 pub mod presets;
