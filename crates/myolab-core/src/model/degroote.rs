@@ -164,6 +164,7 @@ impl DeGroote {
         let fl = active_force_length(l, p.active_force_width_scale);
         let fpe = passive_force_length(l, p.passive_fiber_strain_at_one_norm_force);
         let cap = a * fl;
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // also catches NaN
         if !(cap > 0.0) {
             return None;
         }
