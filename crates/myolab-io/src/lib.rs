@@ -11,6 +11,7 @@ pub mod csvline;
 pub mod ddf;
 pub mod error;
 pub mod open;
+pub mod osim;
 pub mod recording;
 pub mod spikes;
 pub mod sto;
