@@ -177,7 +177,7 @@ impl DeGroote {
             fiber_length: lm,
             norm_fiber_velocity: v,
             tendon_force: ft * p.max_isometric_force,
-            active_fiber_force: cap * force_velocity(v) * p.max_isometric_force,
+            active_fiber_force: cap * fv * p.max_isometric_force, // = F̃T − f_PE by the balance
             passive_fiber_force: fpe * p.max_isometric_force,
             norm_tendon_force_derivative: dft_dl * (mtu_speed - vm) / p.tendon_slack_length,
         })

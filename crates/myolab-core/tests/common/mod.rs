@@ -39,3 +39,23 @@ pub fn col(header: &[String], name: &str) -> usize {
         .position(|h| h == name)
         .unwrap_or_else(|| panic!("no column {name}"))
 }
+
+/// The harness's isostep excitation: piecewise linear through (0, 0.05) (0.10, 0.05)
+/// (0.11, 1) (0.60, 1) (0.61, 0.05) (1, 0.05), as both peers were driven.
+pub fn isostep_excitation(t: f64) -> f64 {
+    const PTS: [(f64, f64); 6] = [
+        (0.0, 0.05),
+        (0.10, 0.05),
+        (0.11, 1.0),
+        (0.60, 1.0),
+        (0.61, 0.05),
+        (1.0, 0.05),
+    ];
+    for w in PTS.windows(2) {
+        let ((t0, u0), (t1, u1)) = (w[0], w[1]);
+        if t <= t1 {
+            return u0 + (u1 - u0) * ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+        }
+    }
+    PTS[PTS.len() - 1].1
+}
