@@ -38,6 +38,12 @@ pub enum SimError {
     NewtonFailed { t_s: f64 },
     #[error("no equilibrium found for the initial state at muscle length {length_mm} mm")]
     NoEquilibrium { length_mm: f64 },
+    #[error("no steady state at muscle length {length_mm} mm, velocity {velocity_mm_per_s} mm/s, activation {activation}")]
+    NoSteadyState {
+        length_mm: f64,
+        velocity_mm_per_s: f64,
+        activation: f64,
+    },
     #[error("input `{field}` is empty or too short: {reason}")]
     BadInput {
         field: &'static str,

@@ -18,6 +18,8 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod activation;
+pub mod hill;
+pub mod nnls;
 
 use serde::Serialize;
 use thiserror::Error;

@@ -160,6 +160,58 @@ impl Elastic for ExponentialSpring {
     }
 }
 
+/// Parallel-elastic element with a slack length: an exponential that starts at zero force
+/// at the slack length and is zero below it,
+///
+/// ```text
+/// x    = l − l_slack                      (strain past slack, in the caller's length unit)
+/// F_PE = k · (exp(s·x) − 1)               x > 0
+///      = 0                                x ≤ 0
+/// ```
+///
+/// `k` (force unit of the caller; F_max in the two-element model) sets the level and `s`
+/// (per length unit) the shape. `k = 0` switches the element off, which is the form of the
+/// two-element model in Perreault et al., who model no parallel element. The curve is
+/// continuous at slack with a slope step from 0 to `k·s`: a kink the Newton solves handle,
+/// because they are bracketed. The inverse is closed form.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SlackExponentialSpring {
+    k: f64,
+    s: f64,
+}
+
+impl SlackExponentialSpring {
+    pub fn new(k: f64, s: f64) -> Result<Self, ParamError> {
+        Ok(Self {
+            k: crate::non_negative("pe_scale", k)?,
+            s: positive("pe_shape", s)?,
+        })
+    }
+    /// Whether the element carries force at all (`k > 0`).
+    pub fn is_active(&self) -> bool {
+        self.k > 0.0
+    }
+}
+
+impl Elastic for SlackExponentialSpring {
+    /// `length` is the strain past slack `x`.
+    fn elastic_force(&self, x: f64) -> Eval {
+        if x <= 0.0 || self.k == 0.0 {
+            Eval::ZERO
+        } else {
+            let e = (self.s * x).exp();
+            Eval::new(self.k * (e - 1.0), self.k * self.s * e)
+        }
+    }
+    fn length_at(&self, force: f64) -> f64 {
+        if force <= 0.0 || self.k == 0.0 {
+            0.0
+        } else {
+            (force / self.k).ln_1p() / self.s
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,6 +241,23 @@ mod tests {
         check_slope(|x| q.elastic_force(x), 0.05, 1e-7, 1e-6);
         let p = ExponentialSpring::new(1.53e-3, 4.87).unwrap();
         check_slope(|x| p.elastic_force(x), 1.5, 1e-7, 1e-6);
+        let pe = SlackExponentialSpring::new(0.05, 8.0).unwrap();
+        for &x in &[0.01, 0.1, 0.3] {
+            check_slope(|x| pe.elastic_force(x), x, 1e-8, 1e-6);
+        }
+    }
+
+    #[test]
+    fn slack_spring_is_zero_at_and_below_slack_and_off_at_zero_scale() {
+        let pe = SlackExponentialSpring::new(0.05, 8.0).unwrap();
+        assert_eq!(pe.elastic_force(0.0), Eval::ZERO);
+        assert_eq!(pe.elastic_force(-0.2), Eval::ZERO);
+        assert!(pe.elastic_force(1e-9).value < 1e-9);
+        let off = SlackExponentialSpring::new(0.0, 8.0).unwrap();
+        assert!(!off.is_active());
+        assert_eq!(off.elastic_force(0.5), Eval::ZERO);
+        assert!(SlackExponentialSpring::new(-0.1, 8.0).is_err());
+        assert!(SlackExponentialSpring::new(0.1, 0.0).is_err());
     }
 
     proptest! {
@@ -200,6 +269,17 @@ mod tests {
             if hi > 0.0 {
                 let f = t.elastic_force(hi).value;
                 prop_assert!((t.length_at(f) - hi).abs() < 1e-12 * (1.0 + hi));
+            }
+        }
+
+        #[test]
+        fn slack_spring_monotone_and_invertible(a in -0.2f64..0.5, b in -0.2f64..0.5) {
+            let pe = SlackExponentialSpring::new(0.05, 8.0).unwrap();
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            prop_assert!(pe.elastic_force(lo).value <= pe.elastic_force(hi).value);
+            if hi > 0.0 {
+                let f = pe.elastic_force(hi).value;
+                prop_assert!((pe.length_at(f) - hi).abs() < 1e-12 * (1.0 + hi));
             }
         }
 

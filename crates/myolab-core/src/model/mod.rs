@@ -124,3 +124,66 @@ pub(crate) fn bisect(mut lo: f64, mut hi: f64, g: impl Fn(f64) -> f64) -> Option
     }
     Some(0.5 * (lo + hi))
 }
+
+/// Safeguarded Newton (Numerical Recipes' `rtsafe`) for a root of `g` on `[lo, hi]`, with
+/// `g(lo) > 0 >= g(hi)` expected; `g` returns its value and derivative. A Newton step that
+/// leaves the bracket, or does not halve the bracket fast enough, is replaced by bisection,
+/// so it converges wherever bisection does (kinks included) and in a few steps where `g` is
+/// smooth. Stops at a relative width of 1e-13.
+pub(crate) fn solve_bracketed(
+    mut lo: f64,
+    mut hi: f64,
+    g: impl Fn(f64) -> (f64, f64),
+) -> Option<f64> {
+    let (glo, _) = g(lo);
+    let (ghi, _) = g(hi);
+    if !(glo > 0.0 && ghi <= 0.0) {
+        return None;
+    }
+    let mut x = 0.5 * (lo + hi);
+    let mut dx_old = hi - lo;
+    let mut dx = dx_old;
+    let (mut gx, mut dg) = g(x);
+    for _ in 0..100 {
+        let newton_out = dg == 0.0
+            || ((x - hi) * dg - gx) * ((x - lo) * dg - gx) > 0.0
+            || (2.0 * gx).abs() > (dx_old * dg).abs();
+        dx_old = dx;
+        if newton_out {
+            dx = 0.5 * (hi - lo);
+            x = lo + dx;
+        } else {
+            dx = gx / dg;
+            x -= dx;
+        }
+        if dx.abs() <= 1e-13 * x.abs().max(1e-300) || hi - lo <= 1e-13 * x.abs() {
+            return Some(x);
+        }
+        (gx, dg) = g(x);
+        if gx > 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod solver_tests {
+    use super::*;
+
+    #[test]
+    fn bracketed_newton_finds_roots_of_smooth_and_kinked_functions() {
+        let r = solve_bracketed(0.0, 3.0, |x| (2.0 - x * x, -2.0 * x)).unwrap();
+        assert!((r - 2f64.sqrt()).abs() < 1e-12);
+        // kink at the root's side: g = 1 − x for x < 1, 2·(1 − x) beyond
+        let kink = |x: f64| if x < 1.0 { (1.0 - x, -1.0) } else { (2.0 * (1.0 - x), -2.0) };
+        assert!((solve_bracketed(-5.0, 7.0, kink).unwrap() - 1.0).abs() < 1e-12);
+        // no sign change: refused
+        assert!(solve_bracketed(0.0, 1.0, |x| (1.0 + x, 1.0)).is_none());
+        // flat derivative: bisection takes over
+        let step = |x: f64| (if x < 0.3 { 1.0 } else { -1.0 }, 0.0);
+        assert!((solve_bracketed(0.0, 1.0, step).unwrap() - 0.3).abs() < 1e-12);
+    }
+}

@@ -38,6 +38,9 @@ pub fn cat_soleus() -> TwoElementParams {
         tendon_strain_at_fmax: 0.046,
         tendon_k_toe: 3.0,
         force_capacity_floor: 0.01,
+        pe_scale: 0.0,
+        pe_shape: 5.0,
+        pe_slack_lopt: 1.0,
     }
 }
 
@@ -67,6 +70,9 @@ pub fn cat_soleus_info() -> Vec<ParamInfo> {
         ParamInfo { name: "tendon_strain_at_fmax", unit: "-", default: p.tendon_strain_at_fmax, meaning: "tendon strain at F_max", source: "Scott & Loeb (1995) J Morphol 224:73" },
         ParamInfo { name: "tendon_k_toe", unit: "-", default: p.tendon_k_toe, meaning: "exponential toe curvature", source: "Thelen (2003) J Biomech Eng 125:70" },
         ParamInfo { name: "force_capacity_floor", unit: "F_max", default: p.force_capacity_floor, meaning: "floor δ of A·F_LT·cos α in the inverse force-velocity", source: "myolab regularisation (cf. Thelen's minimum activation 0.01)" },
+        ParamInfo { name: "pe_scale", unit: "F_max", default: p.pe_scale, meaning: "parallel-elastic level k (0 = no PE, the paper's model)", source: "Perreault et al. model no PE; fit it from a passive stretch (myolab fit)" },
+        ParamInfo { name: "pe_shape", unit: "1/strain", default: p.pe_shape, meaning: "parallel-elastic exponent s, per fibre strain", source: "myolab choice, used only when pe_scale > 0" },
+        ParamInfo { name: "pe_slack_lopt", unit: "l_opt", default: p.pe_slack_lopt, meaning: "fibre length at which the PE begins to carry force", source: "myolab choice: l_opt (cf. Thelen 2003, Millard 2012)" },
     ]
 }
 

@@ -1,17 +1,19 @@
 //! The two-element Hill model of Perreault, Heckman & Sandercock (cat soleus): a contractile
 //! element (CE) in series with a piecewise-exponential series-elastic element (SE).
 
-use super::{bisect, Drive, ForceUnit, MuscleModel, ParamInfo};
-use crate::element::elastic::PiecewiseExponentialSpring;
+use super::{bisect, solve_bracketed, Drive, ForceUnit, MuscleModel, ParamInfo};
+use crate::element::elastic::{PiecewiseExponentialSpring, SlackExponentialSpring};
 use crate::element::force_length::OttenForceLength;
 use crate::element::force_velocity::HillForceVelocity;
-use crate::element::{Elastic, Eval, ForceLength, InvertibleForceVelocity};
+use crate::element::{Elastic, Eval, ForceLength, ForceVelocity, InvertibleForceVelocity};
 use crate::{non_negative, positive, ParamError, SimError};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of [`TwoElement`]. Units are in the names. The nine shape parameters are the
 /// three of the force-length curve, the four of the force-velocity curve and the two of the
-/// series spring; `f_max_n`, the geometry and the capacity floor complete the model.
+/// series spring; `f_max_n`, the geometry and the capacity floor complete the model. The
+/// three `pe_*` parameters describe an optional parallel-elastic element, off by default
+/// (`pe_scale = 0`), as in the paper.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TwoElementParams {
@@ -29,6 +31,42 @@ pub struct TwoElementParams {
     pub tendon_strain_at_fmax: f64,
     pub tendon_k_toe: f64,
     pub force_capacity_floor: f64,
+    pub pe_scale: f64,
+    pub pe_shape: f64,
+    pub pe_slack_lopt: f64,
+}
+
+impl TwoElementParams {
+    /// Every parameter's name, as in the TOML files and [`Self::field_mut`].
+    pub const NAMES: [&'static str; 17] = ["f_max_n", "l_opt_mm", "tendon_slack_mm", "pennation_deg", "fl_omega", "fl_beta", "fl_rho", "v_max_lopt_per_s", "fv_curvature", "fv_f_ecc", "fv_ecc_slope_ratio", "tendon_strain_at_fmax", "tendon_k_toe", "force_capacity_floor", "pe_scale", "pe_shape", "pe_slack_lopt"];
+
+    /// The parameter called `name`, for fitters that address parameters by name.
+    pub fn field_mut(&mut self, name: &str) -> Option<&mut f64> {
+        Some(match name {
+            "f_max_n" => &mut self.f_max_n,
+            "l_opt_mm" => &mut self.l_opt_mm,
+            "tendon_slack_mm" => &mut self.tendon_slack_mm,
+            "pennation_deg" => &mut self.pennation_deg,
+            "fl_omega" => &mut self.fl_omega,
+            "fl_beta" => &mut self.fl_beta,
+            "fl_rho" => &mut self.fl_rho,
+            "v_max_lopt_per_s" => &mut self.v_max_lopt_per_s,
+            "fv_curvature" => &mut self.fv_curvature,
+            "fv_f_ecc" => &mut self.fv_f_ecc,
+            "fv_ecc_slope_ratio" => &mut self.fv_ecc_slope_ratio,
+            "tendon_strain_at_fmax" => &mut self.tendon_strain_at_fmax,
+            "tendon_k_toe" => &mut self.tendon_k_toe,
+            "force_capacity_floor" => &mut self.force_capacity_floor,
+            "pe_scale" => &mut self.pe_scale,
+            "pe_shape" => &mut self.pe_shape,
+            "pe_slack_lopt" => &mut self.pe_slack_lopt,
+            _ => return None,
+        })
+    }
+
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.clone().field_mut(name).map(|v| *v)
+    }
 }
 
 impl Default for TwoElementParams {
@@ -46,6 +84,19 @@ impl Default for TwoElementParams {
 /// balance:  F_T = F_CE·cos α  ⇒  v_CE = l_opt · F_FV⁻¹( F_SE(ε) / max(A·F_LT·cos α, δ) )
 /// ```
 ///
+/// With the optional parallel-elastic element (PE, parallel to the CE along the fibre,
+/// [`SlackExponentialSpring`] in fibre strain past `pe_slack_lopt`):
+///
+/// ```text
+/// F_PE     = F_max · pe_scale · (exp(pe_shape·(L_CE/l_opt − pe_slack_lopt)) − 1)   (0 below slack)
+/// balance: F_T = F_CE·cos α + F_PE·cos α
+///          ⇒ v_CE = l_opt · F_FV⁻¹( max(F_SE(ε) − F̃_PE·cos α, 0) / max(A·F_LT·cos α, δ) )
+/// ```
+///
+/// The PE is myolab's addition for recordings with passive force (Herzog & Leonard 2002,
+/// `docs/models.md` §2); with `pe_scale = 0` the model is the paper's. Where the PE alone
+/// pulls harder than the tendon, the CE shortens at `v_max` (ratio clamped at 0).
+///
 /// α is a constant pennation angle (7° for cat soleus; the paper's model has none, and at 7°
 /// `cos α = 0.9925`). `δ` (`force_capacity_floor`, default 0.01) keeps the inverse
 /// force-velocity defined at zero activation or zero force-length: it changes the model only
@@ -60,6 +111,7 @@ pub struct TwoElement {
     fl: OttenForceLength,
     fv: HillForceVelocity,
     se: PiecewiseExponentialSpring,
+    pe: SlackExponentialSpring,
     cos_alpha: f64,
 }
 
@@ -78,6 +130,7 @@ impl TwoElement {
             ));
         }
         positive("force_capacity_floor", p.force_capacity_floor)?;
+        positive("pe_slack_lopt", p.pe_slack_lopt)?;
         if p.force_capacity_floor >= 0.5 {
             return Err(ParamError::new(
                 "force_capacity_floor",
@@ -94,6 +147,7 @@ impl TwoElement {
                 p.fv_ecc_slope_ratio,
             )?,
             se: PiecewiseExponentialSpring::new(p.tendon_strain_at_fmax, p.tendon_k_toe)?,
+            pe: SlackExponentialSpring::new(p.pe_scale, p.pe_shape)?,
             cos_alpha: p.pennation_deg.to_radians().cos(),
             params,
         })
@@ -132,9 +186,20 @@ impl TwoElement {
         }
     }
 
+    /// Normalised parallel force along the tendon, `F̃_PE·cos α`, and its derivative with
+    /// respect to `l_ce` (mm).
+    fn parallel(&self, l_ce: f64) -> Eval {
+        if !self.pe.is_active() {
+            return Eval::ZERO;
+        }
+        let lo = self.params.l_opt_mm;
+        let e = self.pe.elastic_force(l_ce / lo - self.params.pe_slack_lopt);
+        Eval::new(e.value * self.cos_alpha, e.slope * self.cos_alpha / lo)
+    }
+
     /// Fibre velocity (mm/s) at which the CE carries the normalised tendon force `f_t`.
     fn fibre_velocity(&self, act: f64, l_ce: f64, f_t: f64) -> f64 {
-        let r = f_t / self.capacity(act, l_ce);
+        let r = (f_t - self.parallel(l_ce).value).max(0.0) / self.capacity(act, l_ce);
         self.fv.velocity_at(r).value * self.params.l_opt_mm
     }
 
@@ -162,6 +227,154 @@ impl TwoElement {
     }
 }
 
+/// Where an inverted activation could not reproduce the force exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Inversion {
+    /// The model with this activation carries the force exactly.
+    Exact,
+    /// The force is at or below what the capacity floor δ carries: every activation in
+    /// `[0, δ/(F_LT·cos α)]` gives the same model, and 0 is returned.
+    BelowFloor,
+    /// The force needs more than the allowed maximum activation (or the CE would have to
+    /// shorten at `v_max` or faster); the maximum is returned.
+    Clipped,
+}
+
+/// One sample of an inverted activation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InvertedSample {
+    pub activation: f64,
+    pub fibre_length_mm: f64,
+    pub fibre_velocity_mm_per_s: f64,
+    pub status: Inversion,
+}
+
+impl TwoElement {
+    /// The steady state at a constant muscle-tendon velocity `v_mt` (mm/s, lengthening
+    /// positive) with the tendon length stationary, so that `v_CE = v_MT / cos α`:
+    ///
+    /// ```text
+    /// F_SE(ε(L_MT, L_CE)) = max(A·F_LT(L_CE)·cos α, δ) · F_FV(v_CE/l_opt) + F̃_PE(L_CE)·cos α
+    /// ```
+    ///
+    /// solved for `L_CE` by bracketed Newton. This is the model's prediction for the plateau
+    /// of an isometric contraction (`v_mt = 0`), the steady phase of a ramp or isotonic
+    /// contraction, and a slow passive stretch (`A = 0`). Returns `(L_CE in mm, force in N)`.
+    pub fn steady_state(
+        &self,
+        activation: f64,
+        length_mm: f64,
+        velocity_mm_per_s: f64,
+    ) -> Result<(f64, f64), SimError> {
+        let err = SimError::NoSteadyState {
+            length_mm,
+            velocity_mm_per_s,
+            activation,
+        };
+        let (ls, ca, lo_opt) = (
+            self.params.tendon_slack_mm,
+            self.cos_alpha,
+            self.params.l_opt_mm,
+        );
+        let act = activation.max(0.0);
+        let fv = self
+            .fv
+            .force_velocity(velocity_mm_per_s / (ca * lo_opt))
+            .value;
+        let hi = (length_mm - ls) / ca;
+        if !(hi > 0.0) || !fv.is_finite() {
+            return Err(err);
+        }
+        // at `lo` the tendon carries more than any CE (≤ F_FV) plus the PE at `hi` can
+        let target = fv + self.parallel(hi).value + 0.5;
+        let lo = (length_mm - ls * (1.0 + self.se.length_at(target))) / ca;
+        let g = |l: f64| {
+            let e = self.se.elastic_force((length_mm - l * ca - ls) / ls);
+            let c = self.capacity_eval(act, l);
+            let p = self.parallel(l);
+            (
+                e.value - c.value * fv - p.value,
+                -e.slope * ca / ls - c.slope * fv - p.slope,
+            )
+        };
+        let l = solve_bracketed(lo, hi, g)
+            .filter(|&l| l > 0.0)
+            .ok_or(err)?;
+        Ok((l, self.tendon(length_mm - l * ca) * self.params.f_max_n))
+    }
+
+    /// The activation at which the model carries the measured force `force_n` (N) while the
+    /// force changes at `dforce_n_per_s` and the muscle-tendon unit has length `length_mm`
+    /// and velocity `velocity_mm_per_s` (Perreault et al., section II.E: "the input required
+    /// to cause the Hill model to exactly recreate this force"). The equations are inverted
+    /// in closed form, without integration:
+    ///
+    /// ```text
+    /// ε    = F_SE⁻¹(F/F_max),   L_T = L_slack·(1 + ε),   L_CE = (L_MT − L_T)/cos α
+    /// dL_T/dt = L_slack · (dF/dt / F_max) / F_SE'(ε)
+    /// v_CE = (v_MT − dL_T/dt)/cos α
+    /// A    = (F/F_max − F̃_PE(L_CE)·cos α) / (F_LT(L_CE/l_opt)·cos α·F_FV(v_CE/l_opt))
+    /// ```
+    ///
+    /// Singular cases, each reported in [`InvertedSample::status`]: a slack tendon (F ≤ 0) or
+    /// a force within what the capacity floor δ carries gives `A = 0` (`BelowFloor`); an
+    /// activation above `max_activation`, or a CE that would have to shorten at `v_max` or
+    /// faster (`F_FV = 0`), gives `A = max_activation` (`Clipped`).
+    pub fn invert_activation(
+        &self,
+        length_mm: f64,
+        velocity_mm_per_s: f64,
+        force_n: f64,
+        dforce_n_per_s: f64,
+        max_activation: f64,
+    ) -> InvertedSample {
+        let (ls, ca, lo_opt, fmax) = (
+            self.params.tendon_slack_mm,
+            self.cos_alpha,
+            self.params.l_opt_mm,
+            self.params.f_max_n,
+        );
+        let f = force_n / fmax;
+        if !(f > 0.0) {
+            return InvertedSample {
+                activation: 0.0,
+                fibre_length_mm: (length_mm - ls) / ca,
+                fibre_velocity_mm_per_s: velocity_mm_per_s / ca,
+                status: Inversion::BelowFloor,
+            };
+        }
+        let strain = self.se.length_at(f);
+        let l_ce = (length_mm - ls * (1.0 + strain)) / ca;
+        let k_t = self.se.elastic_force(strain).slope; // > 0 for strain > 0
+        let v_t = ls * (dforce_n_per_s / fmax) / k_t;
+        let v_ce = (velocity_mm_per_s - v_t) / ca;
+        let fv = self.fv.force_velocity(v_ce / lo_opt).value;
+        let fl = self.fl.force_length(l_ce / lo_opt).value;
+        let active = f - self.parallel(l_ce).value;
+        let sample = |activation, status| InvertedSample {
+            activation,
+            fibre_length_mm: l_ce,
+            fibre_velocity_mm_per_s: v_ce,
+            status,
+        };
+        if fv <= 0.0 {
+            return sample(max_activation, Inversion::Clipped);
+        }
+        let capacity = active / fv;
+        // relative margin: at the floor, round-off must not turn "any A below δ/(F_LT·cos α)"
+        // into exactly that bound
+        if capacity <= self.params.force_capacity_floor * (1.0 + 1e-9) {
+            return sample(0.0, Inversion::BelowFloor);
+        }
+        let a = capacity / (fl * ca);
+        if !(a <= max_activation) {
+            return sample(max_activation, Inversion::Clipped);
+        }
+        sample(a, Inversion::Exact)
+    }
+}
+
 /// Activation value (the two-element model has no activation-dependent shape).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Activation(pub f64);
@@ -178,12 +391,18 @@ impl MuscleModel<1> for TwoElement {
         [self.fibre_velocity(p.0, y[0], f_t)]
     }
 
-    /// `d v_CE / d L_CE = l_opt · (dF_FV⁻¹/dr) · (F_T'·c − F_T·c')/c²`, `r = F_T/c`.
+    /// `d v_CE / d L_CE = l_opt · (dF_FV⁻¹/dr) · (n'·c − n·c')/c²`, `r = n/c`,
+    /// `n = F_T − F_PE·cos α` (0 where clamped).
     fn jacobian(&self, p: &Activation, drive: Drive, y: &[f64; 1]) -> Option<[[f64; 1]; 1]> {
         let ft = self.tendon_eval(drive, y[0]);
+        let pe = self.parallel(y[0]);
         let c = self.capacity_eval(p.0, y[0]);
-        let dv = self.fv.velocity_at(ft.value / c.value).slope;
-        let dr = (ft.slope * c.value - ft.value * c.slope) / (c.value * c.value);
+        let num = ft.value - pe.value;
+        if num < 0.0 {
+            return Some([[0.0]]);
+        }
+        let dv = self.fv.velocity_at(num / c.value).slope;
+        let dr = ((ft.slope - pe.slope) * c.value - num * c.slope) / (c.value * c.value);
         Some([[self.params.l_opt_mm * dv * dr]])
     }
 
@@ -207,7 +426,11 @@ impl MuscleModel<1> for TwoElement {
         let ls = self.params.tendon_slack_mm;
         let hi = (length_mm - ls) / self.cos_alpha;
         let lo = (length_mm - ls * (1.0 + self.se.length_at(2.0))) / self.cos_alpha;
-        let g = |l: f64| self.tendon(length_mm - l * self.cos_alpha) - self.capacity(p.0, l);
+        let g = |l: f64| {
+            self.tendon(length_mm - l * self.cos_alpha)
+                - self.capacity(p.0, l)
+                - self.parallel(l).value
+        };
         bisect(lo, hi, g)
             .filter(|&l| l > 0.0)
             .map(|l| [l])
@@ -227,6 +450,7 @@ impl MuscleModel<1> for TwoElement {
             "fibre_velocity_mm_per_s",
             "tendon_length_mm",
             "force_length",
+            "parallel_force_N",
         ]
     }
 
@@ -235,6 +459,7 @@ impl MuscleModel<1> for TwoElement {
         out.push(self.derivative(p, drive, y)[0]);
         out.push(l_mt - y[0] * self.cos_alpha);
         out.push(self.fl.force_length(y[0] / self.params.l_opt_mm).value);
+        out.push(self.parallel(y[0]).value * self.params.f_max_n);
     }
 }
 
@@ -313,6 +538,36 @@ mod tests {
                 "act {act}: {j} vs {fd}"
             );
         }
+    }
+
+    #[test]
+    fn parallel_element_adds_passive_force_and_keeps_the_jacobian_exact() {
+        let mut p = TwoElementParams::default();
+        p.pe_scale = 0.03;
+        p.pe_shape = 6.0;
+        let m = TwoElement::new(p).unwrap();
+        let off = model();
+        // passive equilibrium at a long length: the PE carries force, the paper's model not
+        let y = m.equilibrium(&Activation(0.0), 75.0).unwrap();
+        let f = m.output_force(&Activation(0.0), Drive::Length { length_mm: 75.0 }, &y);
+        let y0 = off.equilibrium(&Activation(0.0), 75.0).unwrap();
+        let f0 = off.output_force(&Activation(0.0), Drive::Length { length_mm: 75.0 }, &y0);
+        let x = y[0] / p.l_opt_mm - 1.0;
+        let pe = p.f_max_n * 0.03 * ((6.0 * x).exp() - 1.0) * m.cos_alpha;
+        assert!(x > 0.0 && (f - f0 - pe).abs() < 0.02 * pe, "{f} {f0} {pe}");
+        for &(act, l_mt, l_ce) in &[(1.0, 70.0, 41.0), (0.2, 75.0, 45.0), (0.0, 72.0, 44.0)] {
+            let drive = Drive::Length { length_mm: l_mt };
+            let a = Activation(act);
+            let j = m.jacobian(&a, drive, &[l_ce]).unwrap()[0][0];
+            let h = 1e-6;
+            let fd = (m.derivative(&a, drive, &[l_ce + h])[0]
+                - m.derivative(&a, drive, &[l_ce - h])[0])
+                / (2.0 * h);
+            assert!((j - fd).abs() < 1e-5 * fd.abs().max(1.0), "act {act}: {j} vs {fd}");
+        }
+        // PE pulling harder than the tendon: the fibre shortens at v_max, finite
+        let v = m.derivative(&Activation(0.5), Drive::Length { length_mm: 60.0 }, &[55.0])[0];
+        assert!((v + p.v_max_lopt_per_s * p.l_opt_mm).abs() < 1e-9, "{v}");
     }
 
     #[test]

@@ -165,10 +165,10 @@ pub(crate) fn check_samples(
     times: &[f64],
     values: &[f64],
 ) -> Result<(), ParamError> {
-    let field = if what == "length" {
-        "length_samples"
-    } else {
-        "activation_samples"
+    let field = match what {
+        "length" => "length_samples",
+        "signal" => "signal_samples",
+        _ => "activation_samples",
     };
     if times.len() != values.len() {
         return Err(ParamError::new(

@@ -3,6 +3,7 @@
 
 pub mod excitation;
 pub mod length;
+pub mod smooth;
 pub mod spikes;
 
 pub use excitation::Excitation;

@@ -1,0 +1,214 @@
+//! Fitting the two-element Hill model ([`TwoElement`]) to recordings.
+//!
+//! The data are windows of recordings, each compared with the model in one of two ways:
+//!
+//! - **steady** ([`SteadyWindow`]): every sample is compared with the model's steady state
+//!   at the sample's muscle length and velocity ([`TwoElement::steady_state`]) at a constant
+//!   activation. This is the classical reading of the standard experiments: the plateau of an
+//!   isometric tetanus at several lengths (force-length), a slow passive stretch (passive
+//!   force-length), the steady phase of ramp or isotonic contractions (force-velocity). It
+//!   needs no integration and costs a few microseconds per sample.
+//! - **trace** ([`TraceWindow`]): the model is integrated (RK4) through the window under the
+//!   recorded length from its equilibrium at the window's start, and every sample is
+//!   compared. This is for dynamic experiments such as quick releases or stretches, which
+//!   measure series elasticity.
+//!
+//! Parameters are addressed by their names in [`TwoElementParams::NAMES`], plus
+//! `length_offset_mm`: the muscle-tendon length at the recording's zero of length (lever
+//! recordings give length changes about a reference, and where the reference sits on the
+//! force-length curve is itself a quantity to fit). The residual of a sample is
+//! `weight · (F_model − F_measured)` in newtons.
+
+use crate::{levenberg_marquardt, Bound, Fit, FitError, Options, Residuals};
+use myolab_core::activation::ActivationSignal;
+use myolab_core::boundary::Boundary;
+use myolab_core::integrate::Rk4;
+use myolab_core::model::{TwoElement, TwoElementParams};
+use myolab_core::signal::LengthProgram;
+use myolab_core::simulate::{simulate, Protocol};
+
+/// The name of the length-offset parameter.
+pub const LENGTH_OFFSET: &str = "length_offset_mm";
+
+/// Samples compared with the model's steady state at a constant activation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteadyWindow {
+    pub name: String,
+    pub activation: f64,
+    /// Recorded length (mm, before the offset), velocity (mm/s) and force (N) per sample.
+    pub lengths_mm: Vec<f64>,
+    pub velocities_mm_per_s: Vec<f64>,
+    pub forces_n: Vec<f64>,
+    pub weight: f64,
+}
+
+/// Samples compared with a simulation through the window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceWindow {
+    pub name: String,
+    pub activation: f64,
+    /// Sample times (s), recorded length (mm, before the offset) and force (N).
+    pub times_s: Vec<f64>,
+    pub lengths_mm: Vec<f64>,
+    pub forces_n: Vec<f64>,
+    pub weight: f64,
+    /// RK4 step (s).
+    pub step_s: f64,
+}
+
+/// A parameter to fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FreeParameter {
+    pub name: String,
+    pub bound: Bound,
+    pub initial: f64,
+}
+
+/// The fitting problem.
+#[derive(Debug, Clone)]
+pub struct HillFit {
+    pub base: TwoElementParams,
+    pub length_offset_mm: f64,
+    pub free: Vec<FreeParameter>,
+    pub steady: Vec<SteadyWindow>,
+    pub trace: Vec<TraceWindow>,
+}
+
+/// A finished fit, with the parameters in the model.
+#[derive(Debug, Clone)]
+pub struct HillFitted {
+    pub params: TwoElementParams,
+    pub length_offset_mm: f64,
+    pub fit: Fit,
+    /// RMS residual (N) per window, in the order steady windows then trace windows.
+    pub window_rmse_n: Vec<(String, f64)>,
+}
+
+impl HillFit {
+    /// Whether `name` is a parameter this problem can fit.
+    pub fn knows(name: &str) -> bool {
+        name == LENGTH_OFFSET || TwoElementParams::NAMES.contains(&name)
+    }
+
+    /// The model and offset at parameter vector `p` (in the order of `free`).
+    pub fn apply(&self, p: &[f64]) -> Result<(TwoElement, f64), String> {
+        let mut params = self.base;
+        let mut offset = self.length_offset_mm;
+        for (f, &v) in self.free.iter().zip(p) {
+            if f.name == LENGTH_OFFSET {
+                offset = v;
+            } else {
+                *params
+                    .field_mut(&f.name)
+                    .ok_or_else(|| format!("unknown parameter `{}`", f.name))? = v;
+            }
+        }
+        TwoElement::new(params)
+            .map(|m| (m, offset))
+            .map_err(|e| e.to_string())
+    }
+
+    fn window_residuals(
+        &self,
+        m: &TwoElement,
+        offset: f64,
+        mut out: impl FnMut(f64),
+    ) -> Result<(), String> {
+        for w in &self.steady {
+            for i in 0..w.forces_n.len() {
+                let (_, f) = m
+                    .steady_state(w.activation, offset + w.lengths_mm[i], w.velocities_mm_per_s[i])
+                    .map_err(|e| format!("{}: {e}", w.name))?;
+                out(w.weight * (f - w.forces_n[i]));
+            }
+        }
+        for w in &self.trace {
+            let f = simulate_trace(m, offset, w)?;
+            for (fm, fd) in f.iter().zip(&w.forces_n) {
+                out(w.weight * (fm - fd));
+            }
+        }
+        Ok(())
+    }
+
+    /// Run Levenberg-Marquardt from the initial values.
+    pub fn run(&self, opts: Options) -> Result<HillFitted, FitError> {
+        let initial: Vec<f64> = self.free.iter().map(|f| f.initial).collect();
+        let bounds: Vec<Bound> = self.free.iter().map(|f| f.bound).collect();
+        let fit = levenberg_marquardt(self, &initial, &bounds, opts)?;
+        let (m, offset) = self.apply(&fit.params).map_err(FitError::Initial)?;
+        let mut window_rmse_n = Vec::new();
+        let mut r = Vec::new();
+        self.window_residuals(&m, offset, |v| r.push(v))
+            .map_err(FitError::Initial)?;
+        let mut k = 0;
+        let names = self
+            .steady
+            .iter()
+            .map(|w| (&w.name, w.forces_n.len(), w.weight))
+            .chain(self.trace.iter().map(|w| (&w.name, w.forces_n.len(), w.weight)));
+        for (name, n, weight) in names {
+            let ss: f64 = r[k..k + n].iter().map(|v| (v / weight).powi(2)).sum();
+            window_rmse_n.push((name.clone(), (ss / n.max(1) as f64).sqrt()));
+            k += n;
+        }
+        Ok(HillFitted {
+            params: *m.params(),
+            length_offset_mm: offset,
+            fit,
+            window_rmse_n,
+        })
+    }
+}
+
+impl Residuals for HillFit {
+    fn n_residuals(&self) -> usize {
+        self.steady.iter().map(|w| w.forces_n.len()).sum::<usize>()
+            + self.trace.iter().map(|w| w.forces_n.len()).sum::<usize>()
+    }
+
+    fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String> {
+        let (m, offset) = self.apply(p)?;
+        let mut k = 0;
+        self.window_residuals(&m, offset, |v| {
+            r[k] = v;
+            k += 1;
+        })
+    }
+}
+
+/// The model's force at the window's sample times, integrated with RK4 under the recorded
+/// length (linearly interpolated) from the equilibrium at the first sample.
+pub fn simulate_trace(m: &TwoElement, offset: f64, w: &TraceWindow) -> Result<Vec<f64>, String> {
+    let t0 = w.times_s[0];
+    let times: Vec<f64> = w.times_s.iter().map(|t| t - t0).collect();
+    let lengths: Vec<f64> = w.lengths_mm.iter().map(|l| offset + l).collect();
+    let duration = *times.last().expect("windows are not empty");
+    let prog = LengthProgram::sampled(times.clone(), lengths).map_err(|e| e.to_string())?;
+    let act = ActivationSignal::prescribed(vec![0.0, duration.max(1e-9)], vec![w.activation; 2])
+        .map_err(|e| e.to_string())?;
+    let b = Boundary::LengthControlled(prog);
+    let rate = 1.0 / w.step_s;
+    let sim = simulate(
+        m,
+        &mut Rk4::new(w.step_s).map_err(|e| e.to_string())?,
+        &Protocol {
+            activation: &act,
+            excitation: None,
+            boundary: &b,
+            duration_s: duration,
+            output_rate_hz: rate,
+        },
+    )
+    .map_err(|e| format!("{}: {e}", w.name))?;
+    let ts = sim.trace.column("time_s").expect("time column");
+    let fs = sim.trace.column("force_N").expect("force column");
+    Ok(times
+        .iter()
+        .map(|&t| {
+            let k = ((t * rate) as usize).min(ts.len() - 2);
+            let u = ((t - ts[k]) / (ts[k + 1] - ts[k])).clamp(0.0, 1.0);
+            fs[k] + u * (fs[k + 1] - fs[k])
+        })
+        .collect())
+}
