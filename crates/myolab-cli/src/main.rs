@@ -4,9 +4,12 @@ mod demo;
 mod experiment;
 mod locate;
 mod models_cmd;
+mod plan;
 mod plot;
 mod recordings_cmd;
 mod run;
+mod screen_cmd;
+mod validate_cmd;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -64,6 +67,53 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Fit the two-element model to recordings as a plan says (Levenberg-Marquardt).
+    Fit {
+        /// Plan file (TOML); see examples/herzog-leonard-2002.toml and examples/plans/.
+        plan: PathBuf,
+        /// Fitted model (TOML: [model], length_offset_mm and the [fit] report).
+        #[arg(long)]
+        out: PathBuf,
+        /// Write a figure per fitted trial (measured and fitted force) into this folder.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit or load a model, obtain activation, predict each trial and score it.
+    Validate {
+        plan: PathBuf,
+        /// Output folder: per-trial CSV and SVG, summary.csv, summary.md, validation.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Use a model written by `myolab fit` instead of the plan's [fit].
+        #[arg(long)]
+        model: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Screen trials: fit each as a non-negative combination of reference responses.
+    Screen {
+        /// Reference recordings (e.g. responses to constant 10, 20, 30 Hz stimulation).
+        #[arg(long = "reference", num_args = 1.., required = true)]
+        references: Vec<PathBuf>,
+        /// One trial to screen.
+        #[arg(long)]
+        trial: Option<PathBuf>,
+        /// Screen every recording in a folder (the references excepted).
+        #[arg(long)]
+        trials: Option<PathBuf>,
+        /// Acceptance threshold on the percent-RMS error (the paper's 20 %).
+        #[arg(long, default_value_t = 20.0)]
+        threshold: f64,
+        /// Write the table of accepted and rejected trials (CSV).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        select: recordings_cmd::Selection,
+        #[arg(long)]
+        json: bool,
+    },
     /// Run both seed models under the papers' protocols and write traces and figures.
     Demo {
         #[arg(long, default_value = "out/demo")]
@@ -91,6 +141,35 @@ fn dispatch(cli: Cli) -> Result<()> {
         } => simulate_cmd(&experiment, &out, plot.as_deref(), json),
         Command::Models { json } => models_cmd::print(json),
         Command::Demo { out, json } => demo::run(&out, json),
+        Command::Fit {
+            plan,
+            out,
+            plot,
+            json,
+        } => validate_cmd::fit_cmd(&plan, &out, json, plot.as_deref()),
+        Command::Validate {
+            plan,
+            out,
+            model,
+            json,
+        } => validate_cmd::validate_cmd(&plan, &out, model.as_deref(), json),
+        Command::Screen {
+            references,
+            trial,
+            trials,
+            threshold,
+            out,
+            select,
+            json,
+        } => screen_cmd::screen_cmd(
+            &references,
+            trial.as_deref(),
+            trials.as_deref(),
+            threshold,
+            &select,
+            out.as_deref(),
+            json,
+        ),
         Command::Inspect { file, select, json } => {
             recordings_cmd::inspect_cmd(&file, &select, json)
         }

@@ -1,0 +1,485 @@
+//! Fit and validation plans (`myolab fit`, `myolab validate`): the TOML schema, the
+//! recordings it names, and its translation into a [`HillFit`], inverted activations and
+//! predictions.
+//!
+//! Data handling, stated once (also in `docs/validation.md`):
+//! - a recording's length is a length change about a reference; the model's muscle-tendon
+//!   length is `length_offset_mm + recorded length`;
+//! - recorded length is smoothed and differentiated by a quadratic Savitzky-Golay filter over
+//!   `smoothing_s` before it drives the model (digitised or transducer noise on the length
+//!   would otherwise pass through the stiff tendon into the predicted force); the force used
+//!   for the inversion is smoothed the same way, and `dF/dt` comes from the same local fits;
+//! - errors are always computed against the raw measured force.
+
+use crate::experiment::{BuiltModel, ConfigError, ModelCfg};
+use anyhow::{anyhow, bail, Context, Result};
+use myolab_core::activation::ActivationSignal;
+use myolab_core::boundary::Boundary;
+use myolab_core::integrate::Rk4;
+use myolab_core::model::two_element::Inversion;
+use myolab_core::model::{TwoElement, TwoElementParams};
+use myolab_core::signal::smooth::savitzky_golay;
+use myolab_core::signal::LengthProgram;
+use myolab_core::simulate::{simulate, Protocol};
+use myolab_fit::hill::{FreeParameter, HillFit, SteadyWindow, TraceWindow, LENGTH_OFFSET};
+use myolab_fit::Bound;
+use myolab_io::csv_source::ColumnMap;
+use myolab_io::recording::Role;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Plan {
+    #[serde(default)]
+    pub name: Option<String>,
+    pub model: ModelCfg,
+    #[serde(default)]
+    pub recordings: RecordingsCfg,
+    #[serde(default, rename = "trial")]
+    pub trials: Vec<TrialCfg>,
+    #[serde(default)]
+    pub fit: Option<FitCfg>,
+    #[serde(default, rename = "predict")]
+    pub predictions: Vec<PredictCfg>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordingsCfg {
+    /// Default file of every trial.
+    #[serde(default)]
+    pub file: Option<PathBuf>,
+    /// Muscle-tendon length (mm) at the recording's zero of length.
+    #[serde(default = "default_offset")]
+    pub length_offset_mm: f64,
+    /// Savitzky-Golay window (s) for length, velocity, force and dF/dt.
+    #[serde(default = "default_smoothing")]
+    pub smoothing_s: f64,
+    /// RK4 step (s) of trace windows and predictions.
+    #[serde(default = "default_step")]
+    pub step_s: f64,
+    /// Ceiling of an inverted activation.
+    #[serde(default = "default_max_activation")]
+    pub max_activation: f64,
+}
+
+impl Default for RecordingsCfg {
+    fn default() -> Self {
+        Self {
+            file: None,
+            length_offset_mm: default_offset(),
+            smoothing_s: default_smoothing(),
+            step_s: default_step(),
+            max_activation: default_max_activation(),
+        }
+    }
+}
+
+fn default_offset() -> f64 {
+    65.0
+}
+fn default_smoothing() -> f64 {
+    0.05
+}
+fn default_step() -> f64 {
+    1e-4
+}
+fn default_max_activation() -> f64 {
+    2.0
+}
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialCfg {
+    pub name: String,
+    #[serde(default)]
+    pub file: Option<PathBuf>,
+    /// Trial selector of a file with several (`43` for columns F43, L43).
+    #[serde(default)]
+    pub trial: Option<String>,
+    #[serde(default)]
+    pub columns: BTreeMap<String, String>,
+    #[serde(default)]
+    pub units: BTreeMap<String, String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitCfg {
+    #[serde(default)]
+    pub max_iterations: Option<usize>,
+    #[serde(rename = "parameter")]
+    pub parameters: Vec<ParamCfg>,
+    #[serde(rename = "window")]
+    pub windows: Vec<WindowCfg>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamCfg {
+    pub name: String,
+    #[serde(default)]
+    pub min: Option<f64>,
+    #[serde(default)]
+    pub max: Option<f64>,
+    #[serde(default)]
+    pub positive: bool,
+    /// Start value; default: the model's (or the offset's) value.
+    #[serde(default)]
+    pub initial: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum WindowKind {
+    Steady,
+    Trace,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocityCfg {
+    /// The smoothed derivative of the recorded length.
+    #[default]
+    Measured,
+    /// Zero (isometric plateaus: the length channel's noise is not movement).
+    Zero,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindowCfg {
+    pub trial: String,
+    pub start_s: f64,
+    pub end_s: f64,
+    pub kind: WindowKind,
+    pub activation: f64,
+    #[serde(default)]
+    pub velocity: VelocityCfg,
+    #[serde(default = "one")]
+    pub weight: f64,
+    /// Use every n-th sample (default 1).
+    #[serde(default)]
+    pub every: Option<usize>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ActivationSource {
+    /// Invert the model on this (isometric) trial's force (Perreault et al., II.E).
+    Invert(String),
+    /// A constant activation.
+    Constant(f64),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PredictCfg {
+    pub trial: String,
+    pub activation: ActivationSource,
+    /// Scoring window (default: the whole recording).
+    #[serde(default)]
+    pub start_s: Option<f64>,
+    #[serde(default)]
+    pub end_s: Option<f64>,
+}
+
+/// A trial's samples: time (s), recorded length (mm) and force (N).
+#[derive(Debug, Clone)]
+pub struct TrialData {
+    pub name: String,
+    pub time_s: Vec<f64>,
+    pub length_mm: Vec<f64>,
+    pub force_n: Vec<f64>,
+    /// Smoothed length and its derivative.
+    pub smooth_length_mm: Vec<f64>,
+    pub velocity_mm_per_s: Vec<f64>,
+}
+
+/// The plan's model, which must be the two-element model.
+pub fn two_element(cfg: &ModelCfg) -> Result<TwoElement> {
+    match cfg.build()? {
+        BuiltModel::Two(m) => Ok(m),
+        _ => Err(ConfigError {
+            table: "model".into(),
+            key: "kind".into(),
+            message: "fit and validate plans take the two_element model (the cat-soleus method)"
+                .into(),
+        }
+        .into()),
+    }
+}
+
+impl Plan {
+    pub fn trial_cfg(&self, name: &str, table: &str) -> Result<&TrialCfg> {
+        self.trials.iter().find(|t| t.name == name).ok_or_else(|| {
+            let known: Vec<_> = self.trials.iter().map(|t| t.name.as_str()).collect();
+            ConfigError {
+                table: table.into(),
+                key: "trial".into(),
+                message: format!(
+                    "trial `{name}` is not among the [[trial]] tables (known: {})",
+                    known.join(", ")
+                ),
+            }
+            .into()
+        })
+    }
+
+    /// Read every [[trial]] once.
+    pub fn load_trials(&self, dir: &Path) -> Result<BTreeMap<String, TrialData>> {
+        let mut out = BTreeMap::new();
+        let mut warned = std::collections::BTreeSet::new();
+        for t in &self.trials {
+            if out.contains_key(&t.name) {
+                bail!("[[trial]] `{}` is given twice", t.name);
+            }
+            let file = t
+                .file
+                .as_ref()
+                .or(self.recordings.file.as_ref())
+                .ok_or_else(|| anyhow!("[[trial]] `{}`: no `file`, and no [recordings] file", t.name))?;
+            let path = crate::experiment::resolve(dir, file);
+            let map = ColumnMap {
+                trial: t.trial.clone(),
+                columns: t.columns.clone(),
+                units: t.units.clone(),
+            };
+            let rec = myolab_io::open::read_recording(&path, &map)?;
+            for w in &rec.header.warnings {
+                if warned.insert((path.clone(), w.clone())) {
+                    eprintln!("warning: {}: {w}", path.display());
+                }
+            }
+            let (finfo, force) = rec.channel(Role::Force).ok_or_else(|| {
+                anyhow!("{}: trial `{}` has no force channel", path.display(), t.name)
+            })?;
+            if finfo.unit != "N" {
+                bail!(
+                    "{}: trial `{}`: force is in {}, the two-element model works in N",
+                    path.display(),
+                    t.name,
+                    finfo.unit
+                );
+            }
+            let (_, length) = rec.channel(Role::Length).ok_or_else(|| {
+                anyhow!("{}: trial `{}` has no length channel", path.display(), t.name)
+            })?;
+            let s = savitzky_golay(&rec.time_s, length, self.recordings.smoothing_s, 2)
+                .map_err(|e| anyhow!("{}: trial `{}`: {e}", path.display(), t.name))?;
+            out.insert(
+                t.name.clone(),
+                TrialData {
+                    name: t.name.clone(),
+                    time_s: rec.time_s.clone(),
+                    length_mm: length.to_vec(),
+                    force_n: force.to_vec(),
+                    smooth_length_mm: s.values,
+                    velocity_mm_per_s: s.derivatives,
+                },
+            );
+        }
+        Ok(out)
+    }
+
+    /// The fitting problem of the [fit] table.
+    pub fn hill_fit(
+        &self,
+        fit: &FitCfg,
+        base: TwoElementParams,
+        data: &BTreeMap<String, TrialData>,
+    ) -> Result<HillFit> {
+        let mut free = Vec::new();
+        for (i, p) in fit.parameters.iter().enumerate() {
+            let table = format!("fit.parameter.{i}");
+            if !HillFit::knows(&p.name) {
+                return Err(ConfigError {
+                    table,
+                    key: "name".into(),
+                    message: format!(
+                        "unknown parameter `{}`; fittable: {LENGTH_OFFSET}, {}",
+                        p.name,
+                        TwoElementParams::NAMES.join(", ")
+                    ),
+                }
+                .into());
+            }
+            let current = if p.name == LENGTH_OFFSET {
+                self.recordings.length_offset_mm
+            } else {
+                base.get(&p.name).expect("known name")
+            };
+            let bound = match (p.min, p.max, p.positive) {
+                (Some(lo), Some(hi), false) if lo < hi => Bound::Interval(lo, hi),
+                (None, None, true) => Bound::Positive,
+                (None, None, false) => Bound::Free,
+                _ => bail!(
+                    "[[fit.parameter]] `{}`: give `min` and `max` (min < max), or `positive = true`, or neither",
+                    p.name
+                ),
+            };
+            let initial = p.initial.unwrap_or(current);
+            free.push(FreeParameter {
+                name: p.name.clone(),
+                bound,
+                initial,
+            });
+        }
+        let mut steady = Vec::new();
+        let mut trace = Vec::new();
+        for (i, w) in fit.windows.iter().enumerate() {
+            let table = format!("fit.window.{i}");
+            self.trial_cfg(&w.trial, &table)?;
+            let d = &data[&w.trial];
+            let every = w.every.unwrap_or(1).max(1);
+            let idx: Vec<usize> = (0..d.time_s.len())
+                .filter(|&k| d.time_s[k] >= w.start_s && d.time_s[k] <= w.end_s)
+                .step_by(every)
+                .collect();
+            if idx.len() < 2 {
+                bail!(
+                    "[[fit.window]] {} (trial `{}`): fewer than 2 samples between {} s and {} s (the recording spans {} to {} s)",
+                    i + 1,
+                    w.trial,
+                    w.start_s,
+                    w.end_s,
+                    d.time_s[0],
+                    d.time_s[d.time_s.len() - 1]
+                );
+            }
+            let name = format!("{} {}-{} s", w.trial, w.start_s, w.end_s);
+            let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+            match w.kind {
+                WindowKind::Steady => steady.push(SteadyWindow {
+                    name,
+                    activation: w.activation,
+                    lengths_mm: pick(&d.smooth_length_mm),
+                    velocities_mm_per_s: match w.velocity {
+                        VelocityCfg::Measured => pick(&d.velocity_mm_per_s),
+                        VelocityCfg::Zero => vec![0.0; idx.len()],
+                    },
+                    forces_n: pick(&d.force_n),
+                    weight: w.weight,
+                }),
+                WindowKind::Trace => trace.push(TraceWindow {
+                    name,
+                    activation: w.activation,
+                    times_s: pick(&d.time_s),
+                    lengths_mm: pick(&d.smooth_length_mm),
+                    forces_n: pick(&d.force_n),
+                    weight: w.weight,
+                    step_s: self.recordings.step_s,
+                }),
+            }
+        }
+        Ok(HillFit {
+            base,
+            length_offset_mm: self.recordings.length_offset_mm,
+            free,
+            steady,
+            trace,
+        })
+    }
+}
+
+/// An activation obtained by inverting the model on a trial's force.
+#[derive(Debug, Clone)]
+pub struct Inverted {
+    pub time_s: Vec<f64>,
+    pub activation: Vec<f64>,
+    pub below_floor: usize,
+    pub clipped: usize,
+}
+
+/// Perreault et al. II.E on a recording: smooth the force and take dF/dt from the same local
+/// quadratic fits, then invert sample by sample ([`TwoElement::invert_activation`]).
+pub fn invert(
+    m: &TwoElement,
+    offset: f64,
+    d: &TrialData,
+    smoothing_s: f64,
+    max_activation: f64,
+) -> Result<Inverted> {
+    let f = savitzky_golay(&d.time_s, &d.force_n, smoothing_s, 2)
+        .map_err(|e| anyhow!("trial `{}`: {e}", d.name))?;
+    let mut out = Inverted {
+        time_s: d.time_s.clone(),
+        activation: Vec::with_capacity(d.time_s.len()),
+        below_floor: 0,
+        clipped: 0,
+    };
+    for k in 0..d.time_s.len() {
+        let s = m.invert_activation(
+            offset + d.smooth_length_mm[k],
+            d.velocity_mm_per_s[k],
+            f.values[k],
+            f.derivatives[k],
+            max_activation,
+        );
+        match s.status {
+            Inversion::Exact => {}
+            Inversion::BelowFloor => out.below_floor += 1,
+            Inversion::Clipped => out.clipped += 1,
+        }
+        out.activation.push(s.activation);
+    }
+    Ok(out)
+}
+
+/// The model's force at a trial's sample times under its (smoothed) recorded length and the
+/// activation `act`, integrated by RK4 from the equilibrium at the first sample.
+pub fn predict(
+    m: &TwoElement,
+    offset: f64,
+    d: &TrialData,
+    act: &ActivationSignal,
+    step_s: f64,
+) -> Result<Vec<f64>> {
+    let t0 = d.time_s[0];
+    let times: Vec<f64> = d.time_s.iter().map(|t| t - t0).collect();
+    let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
+    let duration = *times.last().expect("recordings have samples");
+    let prog = LengthProgram::sampled(times.clone(), lengths)?;
+    let b = Boundary::LengthControlled(prog);
+    let shifted = shift_activation(act, t0, &times);
+    let rate = 1.0 / step_s;
+    let sim = simulate(
+        m,
+        &mut Rk4::new(step_s)?,
+        &Protocol {
+            activation: &shifted,
+            excitation: None,
+            boundary: &b,
+            duration_s: duration,
+            output_rate_hz: rate,
+        },
+    )
+    .with_context(|| format!("predicting trial `{}`", d.name))?;
+    let ts = sim.trace.column("time_s").expect("time column");
+    let fs = sim.trace.column("force_N").expect("force column");
+    Ok(times
+        .iter()
+        .map(|&t| {
+            let k = ((t * rate) as usize).min(ts.len() - 2);
+            let u = ((t - ts[k]) / (ts[k + 1] - ts[k])).clamp(0.0, 1.0);
+            fs[k] + u * (fs[k + 1] - fs[k])
+        })
+        .collect())
+}
+
+/// The activation on the trial's own clock (which starts at 0 in the simulation): sampled
+/// at the trial's times, so that activation and length share one time base.
+fn shift_activation(act: &ActivationSignal, t0: f64, times: &[f64]) -> ActivationSignal {
+    let values: Vec<f64> = times.iter().map(|&t| act.value(t + t0).max(0.0)).collect();
+    ActivationSignal::prescribed(times.to_vec(), values).expect("sampled activation is valid")
+}
+
+/// Where a plan's relative paths are resolved from.
+pub fn plan_dir(path: &Path) -> PathBuf {
+    path.parent().unwrap_or(Path::new(".")).to_path_buf()
+}
