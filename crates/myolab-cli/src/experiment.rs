@@ -419,7 +419,12 @@ impl Experiment {
         };
         let excitation = match &spikes {
             Some((t, w)) => {
-                Some(Excitation::from_spikes(t, w.unwrap_or(1e-3), grid).map_err(cfg("stimulus"))?)
+                // pulses are snapped to the output grid, but never widened by it: at a coarse
+                // output rate a 1 ms pulse must stay 1 ms (the activation would otherwise
+                // depend on the output rate)
+                let width = w.unwrap_or(1e-3);
+                let grid = grid.min(width);
+                Some(Excitation::from_spikes(t, width, grid).map_err(cfg("stimulus"))?)
             }
             None => None,
         };

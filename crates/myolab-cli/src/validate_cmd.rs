@@ -247,7 +247,7 @@ pub fn fit_cmd(path: &Path, out: &Path, json: bool, plot_dir: Option<&Path>) -> 
         }
         Ok(())
     };
-    run().map_err(|e| crate::locate_error(path, &text, e))
+    run().map_err(|e| plan_error(path, &text, e))
 }
 
 /// The fitted model's force through a whole fit trial, with the activation its windows use
@@ -442,7 +442,18 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
         }
         Ok(())
     };
-    run().map_err(|e| crate::locate_error(path, &text, e))
+    run().map_err(|e| plan_error(path, &text, e))
+}
+
+/// Errors of a plan name the plan: by line where the error knows its key, else by file.
+fn plan_error(path: &Path, text: &str, e: anyhow::Error) -> anyhow::Error {
+    let e = crate::locate_error(path, text, e);
+    let shown = path.display().to_string();
+    if format!("{e:#}").contains(&shown) {
+        e
+    } else {
+        e.context(format!("{shown}"))
+    }
 }
 
 /// Read a file written by `myolab fit`.

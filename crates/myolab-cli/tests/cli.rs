@@ -16,6 +16,8 @@ fn examples() -> Vec<PathBuf> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        // fit/validate plans are run by tests/validate.rs
+        .filter(|p| !std::fs::read_to_string(p).unwrap().contains("[[predict]]"))
         .collect();
     v.sort();
     v
@@ -475,5 +477,33 @@ fn bad_recordings_exit_non_zero_with_their_position() {
             );
             assert!(!out.exists(), "{cmd} {name} left a partial output");
         }
+    }
+}
+
+/// A 1 ms stimulus pulse stays 1 ms whatever the output rate: the activation of a
+/// 200 Hz-output run equals that of a 1 kHz run at their common times (regression: pulses
+/// were once widened to the output step).
+#[test]
+fn activation_does_not_depend_on_the_output_rate() {
+    let e = repo().join("examples/screening/experiments/ref-20hz.toml");
+    let text = std::fs::read_to_string(&e).unwrap();
+    assert!(text.contains("output_rate_hz = 200.0"));
+    let dir = tempfile::tempdir().unwrap();
+    let mut cols = Vec::new();
+    for rate in ["200.0", "1000.0"] {
+        let p = dir.path().join(format!("r{rate}.toml"));
+        std::fs::write(&p, text.replace("output_rate_hz = 200.0", &format!("output_rate_hz = {rate}"))).unwrap();
+        let out = dir.path().join(format!("r{rate}.csv"));
+        let o = myolab().arg("simulate").arg(&p).arg("--out").arg(&out).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let csv = std::fs::read_to_string(&out).unwrap();
+        let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let k = head.iter().position(|h| *h == "activation").unwrap();
+        let a: Vec<f64> = csv.lines().skip(1).map(|l| l.split(',').nth(k).unwrap().parse().unwrap()).collect();
+        cols.push(a);
+    }
+    for (i, a) in cols[0].iter().enumerate() {
+        let b = cols[1][i * 5];
+        assert!((a - b).abs() < 1e-9, "sample {i}: {a} vs {b}");
     }
 }

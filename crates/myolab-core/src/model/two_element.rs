@@ -449,7 +449,7 @@ impl MuscleModel<1> for TwoElement {
         &[
             "fibre_velocity_mm_per_s",
             "tendon_length_mm",
-            "force_length",
+            "fl_factor",
             "parallel_force_N",
         ]
     }
