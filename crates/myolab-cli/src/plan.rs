@@ -243,7 +243,12 @@ impl Plan {
                 .file
                 .as_ref()
                 .or(self.recordings.file.as_ref())
-                .ok_or_else(|| anyhow!("[[trial]] `{}`: no `file`, and no [recordings] file", t.name))?;
+                .ok_or_else(|| {
+                    anyhow!(
+                        "[[trial]] `{}`: no `file`, and no [recordings] file",
+                        t.name
+                    )
+                })?;
             let path = crate::experiment::resolve(dir, file);
             let map = ColumnMap {
                 trial: t.trial.clone(),
@@ -257,7 +262,11 @@ impl Plan {
                 }
             }
             let (finfo, force) = rec.channel(Role::Force).ok_or_else(|| {
-                anyhow!("{}: trial `{}` has no force channel", path.display(), t.name)
+                anyhow!(
+                    "{}: trial `{}` has no force channel",
+                    path.display(),
+                    t.name
+                )
             })?;
             if finfo.unit != "N" {
                 bail!(
@@ -268,7 +277,11 @@ impl Plan {
                 );
             }
             let (_, length) = rec.channel(Role::Length).ok_or_else(|| {
-                anyhow!("{}: trial `{}` has no length channel", path.display(), t.name)
+                anyhow!(
+                    "{}: trial `{}` has no length channel",
+                    path.display(),
+                    t.name
+                )
             })?;
             let s = savitzky_golay(&rec.time_s, length, self.recordings.smoothing_s, 2)
                 .map_err(|e| anyhow!("{}: trial `{}`: {e}", path.display(), t.name))?;

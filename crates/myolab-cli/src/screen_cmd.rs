@@ -38,7 +38,10 @@ fn read_force(path: &Path, sel: &Selection) -> Result<Force> {
 
 /// Linear interpolation of `r` at `t` (inside its span).
 fn at(r: &Force, t: f64) -> f64 {
-    let k = r.time_s.partition_point(|&x| x <= t).clamp(1, r.time_s.len() - 1);
+    let k = r
+        .time_s
+        .partition_point(|&x| x <= t)
+        .clamp(1, r.time_s.len() - 1);
     let (t0, t1) = (r.time_s[k - 1], r.time_s[k]);
     let u = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
     r.force[k - 1] + u * (r.force[k] - r.force[k - 1])
@@ -68,12 +71,24 @@ pub struct Screened {
 fn screen_one(refs: &[Force], trial: &Force, threshold: f64) -> Result<Screened> {
     for r in refs {
         if r.unit != trial.unit {
-            bail!("reference {} is in {}, trial {} in {}", r.name, r.unit, trial.name, trial.unit);
+            bail!(
+                "reference {} is in {}, trial {} in {}",
+                r.name,
+                r.unit,
+                trial.name,
+                trial.unit
+            );
         }
     }
     // the trial's samples inside every reference's span
-    let lo = refs.iter().map(|r| r.time_s[0]).fold(f64::NEG_INFINITY, f64::max);
-    let hi = refs.iter().map(|r| r.time_s[r.time_s.len() - 1]).fold(f64::INFINITY, f64::min);
+    let lo = refs
+        .iter()
+        .map(|r| r.time_s[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let hi = refs
+        .iter()
+        .map(|r| r.time_s[r.time_s.len() - 1])
+        .fold(f64::INFINITY, f64::min);
     let idx: Vec<usize> = (0..trial.time_s.len())
         .filter(|&k| trial.time_s[k] >= lo && trial.time_s[k] <= hi)
         .collect();
@@ -125,19 +140,25 @@ fn folder(dir: &Path) -> Result<Vec<PathBuf>> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
             matches!(
-                p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
+                p.extension()
+                    .and_then(|e| e.to_str())
+                    .map(|e| e.to_ascii_lowercase())
+                    .as_deref(),
                 Some("csv" | "ddf" | "sto" | "mot")
             )
         })
         .collect();
     v.sort();
     if v.is_empty() {
-        bail!("{}: no recordings (.csv, .ddf, .sto, .mot) in the folder", dir.display());
+        bail!(
+            "{}: no recordings (.csv, .ddf, .sto, .mot) in the folder",
+            dir.display()
+        );
     }
     Ok(v)
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, clippy::neg_cmp_op_on_partial_ord)]
 pub fn screen_cmd(
     references: &[PathBuf],
     trial: Option<&Path>,
@@ -153,15 +174,21 @@ pub fn screen_cmd(
     if !(threshold > 0.0) {
         bail!("--threshold {threshold}: must be a positive percentage");
     }
-    let refs: Vec<Force> = references.iter().map(|p| read_force(p, sel)).collect::<Result<_>>()?;
+    let refs: Vec<Force> = references
+        .iter()
+        .map(|p| read_force(p, sel))
+        .collect::<Result<_>>()?;
     let mut paths: Vec<PathBuf> = trial.map(|t| vec![t.to_path_buf()]).unwrap_or_default();
     if let Some(d) = trials_dir {
-        let refs_canon: Vec<PathBuf> = references.iter().filter_map(|r| r.canonicalize().ok()).collect();
-        paths.extend(
-            folder(d)?
-                .into_iter()
-                .filter(|p| !p.canonicalize().map(|c| refs_canon.contains(&c)).unwrap_or(false)),
-        );
+        let refs_canon: Vec<PathBuf> = references
+            .iter()
+            .filter_map(|r| r.canonicalize().ok())
+            .collect();
+        paths.extend(folder(d)?.into_iter().filter(|p| {
+            !p.canonicalize()
+                .map(|c| refs_canon.contains(&c))
+                .unwrap_or(false)
+        }));
     }
     if paths.is_empty() {
         bail!("give --trial FILE or --trials FOLDER");
@@ -177,7 +204,12 @@ pub fn screen_cmd(
         }
         s.push('\n');
         for r in &results {
-            write!(s, "{},{},{:.4},{}", r.trial, r.accepted, r.percent_rms, r.samples).expect("string write");
+            write!(
+                s,
+                "{},{},{:.4},{}",
+                r.trial, r.accepted, r.percent_rms, r.samples
+            )
+            .expect("string write");
             for c in &r.contributions {
                 write!(s, ",{:.6},{:.4}", c.weight, c.fraction).expect("string write");
             }

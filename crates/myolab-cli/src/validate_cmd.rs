@@ -122,7 +122,12 @@ fn fit_residuals(p: &myolab_fit::hill::HillFit) -> usize {
     p.n_residuals()
 }
 
-fn fitted_toml(m: &TwoElement, offset: f64, report: &FitReport, plan_path: &Path) -> Result<String> {
+fn fitted_toml(
+    m: &TwoElement,
+    offset: f64,
+    report: &FitReport,
+    plan_path: &Path,
+) -> Result<String> {
     let file = FittedFile {
         model: FittedModel {
             kind: "two_element".into(),
@@ -152,7 +157,10 @@ fn report_table(r: &FitReport) -> BTreeMap<String, toml::Value> {
     let mut t = BTreeMap::new();
     t.insert("converged".into(), toml::Value::Boolean(r.converged));
     t.insert("reason".into(), toml::Value::String(r.reason.clone()));
-    t.insert("iterations".into(), toml::Value::Integer(r.iterations as i64));
+    t.insert(
+        "iterations".into(),
+        toml::Value::Integer(r.iterations as i64),
+    );
     t.insert("rmse_n".into(), num(r.rmse_n));
     t.insert("residuals".into(), toml::Value::Integer(r.residuals as i64));
     let mut est = toml::map::Map::new();
@@ -193,7 +201,11 @@ fn report_table(r: &FitReport) -> BTreeMap<String, toml::Value> {
 fn print_report(r: &FitReport) {
     println!(
         "fit: {} after {} iterations ({}), RMS residual {:.4} N over {} residuals, {:.3} s",
-        if r.converged { "converged" } else { "NOT converged" },
+        if r.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
         r.iterations,
         r.reason,
         r.rmse_n,
@@ -267,7 +279,13 @@ fn fitted_curve(plan: &Plan, m: &TwoElement, offset: f64, d: &TrialData) -> Resu
 
 fn sanitize(s: &str) -> String {
     s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
@@ -279,15 +297,25 @@ fn trial_figure(title: &str, d: &TrialData, pred: &[f64], act: Option<&[f64]>) -
         .with(
             Panel::new("force (N)")
                 .with(Series::new("measured", t.clone(), d.force_n.clone()).color("#444444"))
-                .with(Series::new("Hill model", t.clone(), pred.to_vec()).color("#D55E00").width(1.8)),
+                .with(
+                    Series::new("Hill model", t.clone(), pred.to_vec())
+                        .color("#D55E00")
+                        .width(1.8),
+                ),
         )
-        .with(Panel::new("model − measured (N)").with(Series::new("error", t.clone(), err).color("#CC79A7")))
+        .with(
+            Panel::new("model − measured (N)")
+                .with(Series::new("error", t.clone(), err).color("#CC79A7")),
+        )
         .with(
             Panel::new("length change (mm)")
                 .with(Series::new("length", t.clone(), d.length_mm.clone()).color("#0072B2")),
         );
     if let Some(a) = act {
-        fig = fig.with(Panel::new("activation").with(Series::new("activation", t, a.to_vec()).color("#009E73")));
+        fig = fig.with(
+            Panel::new("activation")
+                .with(Series::new("activation", t, a.to_vec()).color("#009E73")),
+        );
     }
     fig
 }
@@ -324,7 +352,8 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
             bail!("the plan has no [[predict]] tables");
         }
         let data = plan.load_trials(&dir)?;
-        std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("{}: cannot create", out.display()))?;
         let (m, offset, fit, model_desc) = if let Some(mf) = model_file {
             let (m, offset) = load_fitted(mf)?;
             (m, offset, None, mf.display().to_string())
@@ -332,10 +361,20 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
             let (m, offset, report) = fit_plan(&plan, &data)?;
             let fitted = out.join("fitted.toml");
             write_string_atomic(&fitted, &fitted_toml(&m, offset, &report, path)?)?;
-            (m, offset, Some(report), format!("fitted by the plan's [fit] ({})", fitted.display()))
+            (
+                m,
+                offset,
+                Some(report),
+                format!("fitted by the plan's [fit] ({})", fitted.display()),
+            )
         } else {
             let m = plan::two_element(&plan.model)?;
-            (m, plan.recordings.length_offset_mm, None, "the plan's [model]".to_string())
+            (
+                m,
+                plan.recordings.length_offset_mm,
+                None,
+                "the plan's [model]".to_string(),
+            )
         };
         let mut inverted: BTreeMap<String, plan::Inverted> = BTreeMap::new();
         let mut scores = Vec::new();
@@ -354,7 +393,10 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
                             plan.recordings.smoothing_s,
                             plan.recordings.max_activation,
                         )?;
-                        write_activation(&out.join(format!("activation-{}.csv", sanitize(src))), &inv)?;
+                        write_activation(
+                            &out.join(format!("activation-{}.csv", sanitize(src))),
+                            &inv,
+                        )?;
                         inverted.insert(src.clone(), inv);
                     }
                     let inv = &inverted[src];
@@ -384,12 +426,15 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
                 .filter(|&k| d.time_s[k] >= lo && d.time_s[k] <= hi)
                 .collect();
             if idx.len() < 2 {
-                bail!("[[predict]] `{}`: fewer than 2 samples in its scoring window", p.trial);
+                bail!(
+                    "[[predict]] `{}`: fewer than 2 samples in its scoring window",
+                    p.trial
+                );
             }
             let meas: Vec<f64> = idx.iter().map(|&k| d.force_n[k]).collect();
             let model: Vec<f64> = idx.iter().map(|&k| pred[k]).collect();
-            let s = metrics::score(&meas, &model)
-                .map_err(|e| anyhow!("trial `{}`: {e}", p.trial))?;
+            let s =
+                metrics::score(&meas, &model).map_err(|e| anyhow!("trial `{}`: {e}", p.trial))?;
             let act_trace: Vec<f64> = d.time_s.iter().map(|&t| act.value(t)).collect();
             let plot = format!("{}.svg", sanitize(&p.trial));
             let fig = trial_figure(
@@ -402,7 +447,12 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
                 Some(&act_trace),
             );
             write_string_atomic(&out.join(&plot), &fig.to_svg())?;
-            write_prediction(&out.join(format!("{}.csv", sanitize(&p.trial))), d, &pred, &act_trace)?;
+            write_prediction(
+                &out.join(format!("{}.csv", sanitize(&p.trial))),
+                d,
+                &pred,
+                &act_trace,
+            )?;
             scores.push(TrialScore {
                 name: p.trial.clone(),
                 activation: label,
@@ -425,7 +475,10 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
         };
         write_string_atomic(&out.join("summary.csv"), &summary_csv(&v))?;
         write_string_atomic(&out.join("summary.md"), &summary_md(&v, &plan))?;
-        write_string_atomic(&out.join("validation.json"), &serde_json::to_string_pretty(&v)?)?;
+        write_string_atomic(
+            &out.join("validation.json"),
+            &serde_json::to_string_pretty(&v)?,
+        )?;
         if json {
             println!("{}", serde_json::to_string_pretty(&v)?);
         } else {
@@ -452,7 +505,7 @@ fn plan_error(path: &Path, text: &str, e: anyhow::Error) -> anyhow::Error {
     if format!("{e:#}").contains(&shown) {
         e
     } else {
-        e.context(format!("{shown}"))
+        e.context(shown)
     }
 }
 
@@ -462,7 +515,11 @@ pub fn load_fitted(path: &Path) -> Result<(TwoElement, f64)> {
         .with_context(|| format!("{}: cannot read", path.display()))?;
     let f: FittedFile = crate::parse_toml(path, &text)?;
     if f.model.kind != "two_element" {
-        bail!("{}: model kind `{}`: expected two_element", path.display(), f.model.kind);
+        bail!(
+            "{}: model kind `{}`: expected two_element",
+            path.display(),
+            f.model.kind
+        );
     }
     let m = TwoElement::new(f.model.parameters)
         .map_err(|e| anyhow!("{}: [model.parameters] {e}", path.display()))?;
@@ -478,7 +535,8 @@ fn write_activation(path: &Path, inv: &plan::Inverted) -> Result<()> {
 }
 
 fn write_prediction(path: &Path, d: &TrialData, pred: &[f64], act: &[f64]) -> Result<()> {
-    let mut s = String::from("time_s,length_mm,measured_force_N,predicted_force_N,error_N,activation\n");
+    let mut s =
+        String::from("time_s,length_mm,measured_force_N,predicted_force_N,error_N,activation\n");
     for k in 0..d.time_s.len() {
         writeln!(
             s,
@@ -501,7 +559,14 @@ fn summary_csv(v: &Validation) -> String {
         writeln!(
             s,
             "{},{},{:.4},{:.4},{:.5},{},{},{}",
-            t.name, t.activation, t.percent_rms, t.nrmsd, t.rmse_n, t.samples, t.window_s[0], t.window_s[1]
+            t.name,
+            t.activation,
+            t.percent_rms,
+            t.nrmsd,
+            t.rmse_n,
+            t.samples,
+            t.window_s[0],
+            t.window_s[1]
         )
         .expect("string write");
     }
@@ -527,8 +592,12 @@ fn summary_md(v: &Validation, plan: &Plan) -> String {
         )
         .expect("string write");
         for e in &r.estimates {
-            writeln!(s, "| {} | {:.5} | {:.5} | {} |", e.name, e.value, e.std_error, e.initial)
-                .expect("string write");
+            writeln!(
+                s,
+                "| {} | {:.5} | {:.5} | {} |",
+                e.name, e.value, e.std_error, e.initial
+            )
+            .expect("string write");
         }
         s.push('\n');
     }
@@ -552,7 +621,12 @@ mod tests {
     fn fitted_file_round_trips_and_names_every_parameter() {
         let m = TwoElement::new(myolab_core::model::presets::cat_soleus()).unwrap();
         let r = FitReport {
-            estimates: vec![Estimate { name: myolab_fit::hill::LENGTH_OFFSET.into(), value: 64.0, std_error: f64::NAN, initial: 65.0 }],
+            estimates: vec![Estimate {
+                name: myolab_fit::hill::LENGTH_OFFSET.into(),
+                value: 64.0,
+                std_error: f64::NAN,
+                initial: 65.0,
+            }],
             correlation: vec![vec![1.0]],
             rmse_n: 0.1,
             iterations: 3,
@@ -573,7 +647,10 @@ mod tests {
         let params = table["model"]["parameters"].as_table().unwrap();
         let mut keys: Vec<_> = params.keys().cloned().collect();
         keys.sort();
-        let mut names: Vec<_> = TwoElementParams::NAMES.iter().map(|s| s.to_string()).collect();
+        let mut names: Vec<_> = TwoElementParams::NAMES
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         names.sort();
         assert_eq!(keys, names, "TwoElementParams::NAMES must list every field");
     }

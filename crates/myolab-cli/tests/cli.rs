@@ -492,14 +492,31 @@ fn activation_does_not_depend_on_the_output_rate() {
     let mut cols = Vec::new();
     for rate in ["200.0", "1000.0"] {
         let p = dir.path().join(format!("r{rate}.toml"));
-        std::fs::write(&p, text.replace("output_rate_hz = 200.0", &format!("output_rate_hz = {rate}"))).unwrap();
+        std::fs::write(
+            &p,
+            text.replace(
+                "output_rate_hz = 200.0",
+                &format!("output_rate_hz = {rate}"),
+            ),
+        )
+        .unwrap();
         let out = dir.path().join(format!("r{rate}.csv"));
-        let o = myolab().arg("simulate").arg(&p).arg("--out").arg(&out).output().unwrap();
+        let o = myolab()
+            .arg("simulate")
+            .arg(&p)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let csv = std::fs::read_to_string(&out).unwrap();
         let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
         let k = head.iter().position(|h| *h == "activation").unwrap();
-        let a: Vec<f64> = csv.lines().skip(1).map(|l| l.split(',').nth(k).unwrap().parse().unwrap()).collect();
+        let a: Vec<f64> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+            .collect();
         cols.push(a);
     }
     for (i, a) in cols[0].iter().enumerate() {

@@ -64,19 +64,35 @@ fn herzog_leonard_plan_fits_predicts_and_reloads() {
     // stretch, the worse the prediction (force enhancement, which a Hill model lacks)
     let e = |n| trial(&v, n)["percent_rms"].as_f64().unwrap();
     assert!(e("F43") < 3.0, "F43 {}", e("F43"));
-    assert!(e("F45") < e("F47") && e("F47") < e("F50"), "{} {} {}", e("F45"), e("F47"), e("F50"));
+    assert!(
+        e("F45") < e("F47") && e("F47") < e("F50"),
+        "{} {} {}",
+        e("F45"),
+        e("F47"),
+        e("F50")
+    );
     // the model under-predicts the force after the stretch
     let csv = std::fs::read_to_string(out.join("F50.csv")).unwrap();
     let late: Vec<f64> = csv
         .lines()
         .skip(1)
-        .map(|l| l.split(',').map(|c| c.parse::<f64>().unwrap()).collect::<Vec<_>>())
+        .map(|l| {
+            l.split(',')
+                .map(|c| c.parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
         .filter(|r| r[0] > 8.0 && r[0] < 9.5)
         .map(|r| r[4])
         .collect();
     let mean_err = late.iter().sum::<f64>() / late.len() as f64;
     assert!(mean_err < -2.0, "error after the stretch {mean_err} N");
-    for f in ["summary.csv", "summary.md", "validation.json", "fitted.toml", "activation-F43.csv"] {
+    for f in [
+        "summary.csv",
+        "summary.md",
+        "validation.json",
+        "fitted.toml",
+        "activation-F43.csv",
+    ] {
         assert!(out.join(f).exists(), "{f}");
     }
     // the fitted file reloads and gives the same predictions
@@ -93,7 +109,10 @@ fn herzog_leonard_plan_fits_predicts_and_reloads() {
     ]);
     assert!(v2["fit"].is_null());
     for name in ["F43", "F50"] {
-        let (a, b) = (trial(&v, name)["percent_rms"].as_f64().unwrap(), trial(&v2, name)["percent_rms"].as_f64().unwrap());
+        let (a, b) = (
+            trial(&v, name)["percent_rms"].as_f64().unwrap(),
+            trial(&v2, name)["percent_rms"].as_f64().unwrap(),
+        );
         assert!((a - b).abs() < 1e-6 * a.max(1.0), "{name}: {a} vs {b}");
     }
     // `myolab fit` alone writes the same model
@@ -125,7 +144,9 @@ fn write_same_design(path: &Path) -> (f64, f64) {
     let m = TwoElement::new(p).unwrap();
     let u = Excitation::steps(&[(0.0, 0.0), (1.0, 1.0), (10.0, 0.0)]).unwrap();
     let on = FirstOrder::new(0.08, 0.1, 1.0).unwrap().respond(&u, 0.0);
-    let off = FirstOrder::new(0.08, 0.1, 1.0).unwrap().respond(&Excitation::constant(0.0).unwrap(), 0.0);
+    let off = FirstOrder::new(0.08, 0.1, 1.0)
+        .unwrap()
+        .respond(&Excitation::constant(0.0).unwrap(), 0.0);
     // (name, activation on?, start mm, end mm)
     let trials = [
         ("101", true, 0.0, 0.0),
@@ -170,8 +191,20 @@ fn write_same_design(path: &Path) -> (f64, f64) {
             };
             sd * (-2.0 * u().max(1e-300).ln()).sqrt() * (std::f64::consts::TAU * u()).cos()
         };
-        let f: Vec<f64> = sim.trace.column("force_N").unwrap().iter().map(|f| f + noise(0.1)).collect();
-        let l: Vec<f64> = sim.trace.column("length_mm").unwrap().iter().map(|l| l - offset + noise(0.02)).collect();
+        let f: Vec<f64> = sim
+            .trace
+            .column("force_N")
+            .unwrap()
+            .iter()
+            .map(|f| f + noise(0.1))
+            .collect();
+        let l: Vec<f64> = sim
+            .trace
+            .column("length_mm")
+            .unwrap()
+            .iter()
+            .map(|l| l - offset + noise(0.02))
+            .collect();
         cols.push((f, l));
     }
     let mut s = String::from("Time (s)");
@@ -196,20 +229,51 @@ fn the_same_plan_runs_on_other_recordings_of_the_design() {
     let data = dir.path().join("stretch-9mm-per-s.csv");
     let (f_max, offset) = write_same_design(&data);
     let text = std::fs::read_to_string(repo().join("examples/herzog-leonard-2002.toml")).unwrap();
-    let mut changed = text.replace("../data/herzog-leonard-2002/figure6-7a.csv", data.to_str().unwrap());
-    for (old, new) in [("43", "101"), ("44", "102"), ("45", "103"), ("47", "104"), ("49", "105"), ("50", "106")] {
+    let mut changed = text.replace(
+        "../data/herzog-leonard-2002/figure6-7a.csv",
+        data.to_str().unwrap(),
+    );
+    for (old, new) in [
+        ("43", "101"),
+        ("44", "102"),
+        ("45", "103"),
+        ("47", "104"),
+        ("49", "105"),
+        ("50", "106"),
+    ] {
         changed = changed.replace(&format!("trial = \"{old}\""), &format!("trial = \"{new}\""));
     }
     assert_ne!(changed, text);
     let plan = dir.path().join("plan.toml");
     std::fs::write(&plan, changed).unwrap();
     let out = dir.path().join("v");
-    let v = run_json(&["validate".as_ref(), plan.as_os_str(), "--out".as_ref(), out.as_os_str(), "--json".as_ref()]);
+    let v = run_json(&[
+        "validate".as_ref(),
+        plan.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--json".as_ref(),
+    ]);
     let est = |n: &str| {
-        v["fit"]["estimates"].as_array().unwrap().iter().find(|e| e["name"] == n).unwrap()["value"].as_f64().unwrap()
+        v["fit"]["estimates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["name"] == n)
+            .unwrap()["value"]
+            .as_f64()
+            .unwrap()
     };
-    assert!((est("f_max_n") - f_max).abs() < 0.02 * f_max, "f_max {}", est("f_max_n"));
-    assert!((est("length_offset_mm") - offset).abs() < 1.0, "offset {}", est("length_offset_mm"));
+    assert!(
+        (est("f_max_n") - f_max).abs() < 0.02 * f_max,
+        "f_max {}",
+        est("f_max_n")
+    );
+    assert!(
+        (est("length_offset_mm") - offset).abs() < 1.0,
+        "offset {}",
+        est("length_offset_mm")
+    );
     // a Hill-model truth is predicted well by its own fit, stretches included
     for name in ["F43", "F44", "F45", "F47", "F50"] {
         let e = trial(&v, name)["percent_rms"].as_f64().unwrap();
@@ -222,11 +286,26 @@ fn bad_plans_name_the_file_line_and_value() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(repo().join("examples/herzog-leonard-2002.toml")).unwrap();
     let data = repo().join("data/herzog-leonard-2002/figure6-7a.csv");
-    let text = text.replace("../data/herzog-leonard-2002/figure6-7a.csv", data.to_str().unwrap());
+    let text = text.replace(
+        "../data/herzog-leonard-2002/figure6-7a.csv",
+        data.to_str().unwrap(),
+    );
     let cases = [
-        ("{ name = \"pe_shape\", positive = true }", "{ name = \"pe_shap\", positive = true }", "pe_shap"),
-        ("start_s = 2.0\nend_s = 3.2", "start_s = 20.0\nend_s = 23.2", "fewer than 2 samples"),
-        ("activation = { invert = \"F43\" }", "activation = { invert = \"F99\" }", "F99"),
+        (
+            "{ name = \"pe_shape\", positive = true }",
+            "{ name = \"pe_shap\", positive = true }",
+            "pe_shap",
+        ),
+        (
+            "start_s = 2.0\nend_s = 3.2",
+            "start_s = 20.0\nend_s = 23.2",
+            "fewer than 2 samples",
+        ),
+        (
+            "activation = { invert = \"F43\" }",
+            "activation = { invert = \"F99\" }",
+            "F99",
+        ),
         ("kind = \"steady\"", "kind = \"stedy\"", "stedy"),
     ];
     for (from, to, needle) in cases {
@@ -234,10 +313,19 @@ fn bad_plans_name_the_file_line_and_value() {
         let plan = dir.path().join("bad.toml");
         std::fs::write(&plan, text.replacen(from, to, 1)).unwrap();
         let out = dir.path().join("out");
-        let o = myolab().arg("validate").arg(&plan).arg("--out").arg(&out).output().unwrap();
+        let o = myolab()
+            .arg("validate")
+            .arg(&plan)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{to}");
-        assert!(err.contains("bad.toml") && err.contains(needle), "{to}: {err}");
+        assert!(
+            err.contains("bad.toml") && err.contains(needle),
+            "{to}: {err}"
+        );
         assert!(!out.join("summary.csv").exists(), "{to}: partial output");
     }
 }
@@ -245,19 +333,39 @@ fn bad_plans_name_the_file_line_and_value() {
 #[test]
 fn screening_accepts_steady_trials_and_rejects_drift() {
     let s = repo().join("examples/screening");
-    let refs: Vec<PathBuf> = ["10", "20", "30"].iter().map(|r| s.join(format!("references/ref-{r}hz.csv"))).collect();
+    let refs: Vec<PathBuf> = ["10", "20", "30"]
+        .iter()
+        .map(|r| s.join(format!("references/ref-{r}hz.csv")))
+        .collect();
     let dir = tempfile::tempdir().unwrap();
     let table = dir.path().join("screen.csv");
     let mut args: Vec<&std::ffi::OsStr> = vec!["screen".as_ref(), "--reference".as_ref()];
     args.extend(refs.iter().map(|r| r.as_os_str()));
     let trials = s.join("trials");
-    args.extend(["--trials".as_ref(), trials.as_os_str(), "--out".as_ref(), table.as_os_str(), "--json".as_ref()]);
+    args.extend([
+        "--trials".as_ref(),
+        trials.as_os_str(),
+        "--out".as_ref(),
+        table.as_os_str(),
+        "--json".as_ref(),
+    ]);
     let v = run_json(&args);
-    let get = |n: &str| v["trials"].as_array().unwrap().iter().find(|t| t["trial"] == n).unwrap().clone();
+    let get = |n: &str| {
+        v["trials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["trial"] == n)
+            .unwrap()
+            .clone()
+    };
     assert_eq!(get("steady-25hz.csv")["accepted"], true);
     assert_eq!(get("steady-15hz-irregular.csv")["accepted"], true);
     assert_eq!(get("drift-10-to-30hz.csv")["accepted"], false);
-    let c = get("steady-25hz.csv")["contributions"].as_array().unwrap().clone();
+    let c = get("steady-25hz.csv")["contributions"]
+        .as_array()
+        .unwrap()
+        .clone();
     let frac: f64 = c.iter().map(|c| c["fraction"].as_f64().unwrap()).sum();
     assert!((frac - 1.0).abs() < 1e-9);
     // 25 Hz is carried by the 20 and 30 Hz references, not by 10 Hz
@@ -265,14 +373,23 @@ fn screening_accepts_steady_trials_and_rejects_drift() {
     assert!(std::fs::read_to_string(&table).unwrap().lines().count() == 4);
     // a reference screened against the references is itself, exactly
     let one = run_json(&[
-        "screen".as_ref(), "--reference".as_ref(), refs[0].as_os_str(), refs[1].as_os_str(), refs[2].as_os_str(),
-        "--trial".as_ref(), refs[1].as_os_str(), "--json".as_ref(),
+        "screen".as_ref(),
+        "--reference".as_ref(),
+        refs[0].as_os_str(),
+        refs[1].as_os_str(),
+        refs[2].as_os_str(),
+        "--trial".as_ref(),
+        refs[1].as_os_str(),
+        "--json".as_ref(),
     ]);
     let t = &one["trials"][0];
     assert!(t["percent_rms"].as_f64().unwrap() < 1e-6, "{t}");
     assert!((t["contributions"][1]["weight"].as_f64().unwrap() - 1.0).abs() < 1e-6);
     // a missing file is named
-    let o = myolab().args(["screen", "--reference", "nope.csv", "--trial", "nope.csv"]).output().unwrap();
+    let o = myolab()
+        .args(["screen", "--reference", "nope.csv", "--trial", "nope.csv"])
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope.csv"));
 }

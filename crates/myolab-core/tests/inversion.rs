@@ -88,14 +88,21 @@ fn inversion_under_movement_uses_the_muscle_velocity() {
         let (_, force) = m.steady_state(act, 66.0, v).unwrap();
         let s = m.invert_activation(66.0, v, force, 0.0, 2.0);
         assert_eq!(s.status, Inversion::Exact);
-        assert!((s.activation - act).abs() < 1e-9, "{act} at {v}: {}", s.activation);
+        assert!(
+            (s.activation - act).abs() < 1e-9,
+            "{act} at {v}: {}",
+            s.activation
+        );
     }
     // shortening beyond v_max: no activation can carry force; clipped at the maximum
     let s = m.invert_activation(66.0, -400.0, 5.0, 0.0, 1.5);
     assert_eq!(s.status, Inversion::Clipped);
     assert_eq!(s.activation, 1.5);
     // a slack tendon carries nothing
-    assert_eq!(m.invert_activation(66.0, 0.0, 0.0, 0.0, 1.0).status, Inversion::BelowFloor);
+    assert_eq!(
+        m.invert_activation(66.0, 0.0, 0.0, 0.0, 1.0).status,
+        Inversion::BelowFloor
+    );
 }
 
 #[test]

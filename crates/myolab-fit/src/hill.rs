@@ -117,7 +117,11 @@ impl HillFit {
         for w in &self.steady {
             for i in 0..w.forces_n.len() {
                 let (_, f) = m
-                    .steady_state(w.activation, offset + w.lengths_mm[i], w.velocities_mm_per_s[i])
+                    .steady_state(
+                        w.activation,
+                        offset + w.lengths_mm[i],
+                        w.velocities_mm_per_s[i],
+                    )
                     .map_err(|e| format!("{}: {e}", w.name))?;
                 out(w.weight * (f - w.forces_n[i]));
             }
@@ -146,7 +150,11 @@ impl HillFit {
             .steady
             .iter()
             .map(|w| (&w.name, w.forces_n.len(), w.weight))
-            .chain(self.trace.iter().map(|w| (&w.name, w.forces_n.len(), w.weight)));
+            .chain(
+                self.trace
+                    .iter()
+                    .map(|w| (&w.name, w.forces_n.len(), w.weight)),
+            );
         for (name, n, weight) in names {
             let ss: f64 = r[k..k + n].iter().map(|v| (v / weight).powi(2)).sum();
             window_rmse_n.push((name.clone(), (ss / n.max(1) as f64).sqrt()));

@@ -173,7 +173,9 @@ mod tests {
 
     fn cols(rows: &[&[f64]]) -> Vec<Vec<f64>> {
         let n = rows[0].len();
-        (0..n).map(|j| rows.iter().map(|r| r[j]).collect()).collect()
+        (0..n)
+            .map(|j| rows.iter().map(|r| r[j]).collect())
+            .collect()
     }
 
     /// Exact reference for small n: the best feasible unconstrained solution over all
@@ -224,7 +226,11 @@ mod tests {
         let b = [3.0, 2.0, 2.0];
         let s = nnls(&c, &b).unwrap();
         let (x, r) = brute_force(&c, &b);
-        assert!((s.x[0] - x[0]).abs() < 1e-12 && (s.x[1] - x[1]).abs() < 1e-12, "{:?} {x:?}", s.x);
+        assert!(
+            (s.x[0] - x[0]).abs() < 1e-12 && (s.x[1] - x[1]).abs() < 1e-12,
+            "{:?} {x:?}",
+            s.x
+        );
         assert!((s.residual_norm - r).abs() < 1e-12);
     }
 
@@ -239,7 +245,11 @@ mod tests {
             let b: Vec<f64> = (0..m).map(|_| rng.gen_range(-1.0..1.0)).collect();
             let s = nnls(&c, &b).unwrap();
             let (x, r) = brute_force(&c, &b);
-            assert!((s.residual_norm - r).abs() < 1e-9, "seed {seed}: {} vs {r}", s.residual_norm);
+            assert!(
+                (s.residual_norm - r).abs() < 1e-9,
+                "seed {seed}: {} vs {r}",
+                s.residual_norm
+            );
             for j in 0..n {
                 assert!((s.x[j] - x[j]).abs() < 1e-8, "seed {seed} x{j}");
                 assert!(s.x[j] >= 0.0);
@@ -266,10 +276,14 @@ mod tests {
     fn nearly_collinear_references_are_resolved() {
         // three saturating responses that differ by a few per cent, like 10/20/30 Hz forces
         let t: Vec<f64> = (0..500).map(|i| i as f64 * 0.002).collect();
-        let r = |tau: f64, lvl: f64| -> Vec<f64> { t.iter().map(|&t| lvl * (1.0 - (-t / tau).exp())).collect() };
+        let r = |tau: f64, lvl: f64| -> Vec<f64> {
+            t.iter().map(|&t| lvl * (1.0 - (-t / tau).exp())).collect()
+        };
         let c = vec![r(0.10, 5.0), r(0.09, 9.0), r(0.085, 12.0)];
         let truth = [0.3, 0.0, 0.5];
-        let b: Vec<f64> = (0..t.len()).map(|i| (0..3).map(|j| truth[j] * c[j][i]).sum()).collect();
+        let b: Vec<f64> = (0..t.len())
+            .map(|i| (0..3).map(|j| truth[j] * c[j][i]).sum())
+            .collect();
         let s = nnls(&c, &b).unwrap();
         for j in 0..3 {
             assert!((s.x[j] - truth[j]).abs() < 1e-7, "{:?}", s.x);
@@ -279,10 +293,16 @@ mod tests {
     #[test]
     fn bad_shapes_and_values_are_refused() {
         assert_eq!(nnls(&[], &[1.0]), Err(NnlsError::Empty));
-        assert!(matches!(nnls(&[vec![1.0]], &[1.0, 2.0]), Err(NnlsError::Shape { .. })));
+        assert!(matches!(
+            nnls(&[vec![1.0]], &[1.0, 2.0]),
+            Err(NnlsError::Shape { .. })
+        ));
         assert!(matches!(
             nnls(&[vec![1.0, f64::NAN]], &[1.0, 2.0]),
-            Err(NnlsError::NonFinite { what: "A", index: 1 })
+            Err(NnlsError::NonFinite {
+                what: "A",
+                index: 1
+            })
         ));
     }
 }

@@ -59,7 +59,13 @@ fn record(p: TwoElementParams, act: f64, prog: LengthProgram, dur: f64, seed: u6
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     Rec {
         t: sim.trace.column("time_s").unwrap().to_vec(),
-        l: sim.trace.column("length_mm").unwrap().iter().map(|l| l - OFFSET).collect(),
+        l: sim
+            .trace
+            .column("length_mm")
+            .unwrap()
+            .iter()
+            .map(|l| l - OFFSET)
+            .collect(),
         f: f.iter().map(|f| f + noise.sample(&mut rng)).collect(),
     }
 }
@@ -96,8 +102,16 @@ fn check(problem: &HillFit, truth: &[f64], rel: f64, label: &str) {
             f.name,
             100.0 * (est - tv) / tv
         );
-        assert!((est - tv).abs() < 4.0 * se + 1e-9, "{label} {}: {est} vs {tv} (SE {se})", f.name);
-        assert!((est - tv).abs() < rel * tv.abs(), "{label} {}: {est} vs {tv}", f.name);
+        assert!(
+            (est - tv).abs() < 4.0 * se + 1e-9,
+            "{label} {}: {est} vs {tv} (SE {se})",
+            f.name
+        );
+        assert!(
+            (est - tv).abs() < rel * tv.abs(),
+            "{label} {}: {est} vs {tv}",
+            f.name
+        );
     }
 }
 
@@ -110,7 +124,13 @@ fn force_length_from_isometric_plateaus() {
             .iter()
             .enumerate()
             .map(|(i, &dl)| {
-                let rec = record(p, 1.0, LengthProgram::constant(OFFSET + dl).unwrap(), 1.0, seed * 100 + i as u64);
+                let rec = record(
+                    p,
+                    1.0,
+                    LengthProgram::constant(OFFSET + dl).unwrap(),
+                    1.0,
+                    seed * 100 + i as u64,
+                );
                 steady(&format!("iso{dl}"), &rec, 0.5, 1.0, 0.0)
             })
             .collect();
@@ -128,7 +148,12 @@ fn force_length_from_isometric_plateaus() {
             steady,
             trace: vec![],
         };
-        check(&problem, &[22.0, 1.0, OFFSET], 0.02, &format!("FL seed {seed}"));
+        check(
+            &problem,
+            &[22.0, 1.0, OFFSET],
+            0.02,
+            &format!("FL seed {seed}"),
+        );
     }
 }
 
@@ -180,7 +205,11 @@ fn series_elasticity_from_quick_releases() {
         let problem = HillFit {
             base,
             length_offset_mm: OFFSET,
-            free: vec![free("tendon_strain_at_fmax", Bound::Interval(0.005, 0.2), 0.03)],
+            free: vec![free(
+                "tendon_strain_at_fmax",
+                Bound::Interval(0.005, 0.2),
+                0.03,
+            )],
             steady: vec![],
             trace,
         };
@@ -228,6 +257,11 @@ fn force_velocity_from_ramp_contractions() {
             steady: vec![],
             trace,
         };
-        check(&problem, &[4.0, p.fv_curvature], 0.05, &format!("FV seed {seed}"));
+        check(
+            &problem,
+            &[4.0, p.fv_curvature],
+            0.05,
+            &format!("FV seed {seed}"),
+        );
     }
 }

@@ -178,7 +178,13 @@ mod solver_tests {
         let r = solve_bracketed(0.0, 3.0, |x| (2.0 - x * x, -2.0 * x)).unwrap();
         assert!((r - 2f64.sqrt()).abs() < 1e-12);
         // kink at the root's side: g = 1 − x for x < 1, 2·(1 − x) beyond
-        let kink = |x: f64| if x < 1.0 { (1.0 - x, -1.0) } else { (2.0 * (1.0 - x), -2.0) };
+        let kink = |x: f64| {
+            if x < 1.0 {
+                (1.0 - x, -1.0)
+            } else {
+                (2.0 * (1.0 - x), -2.0)
+            }
+        };
         assert!((solve_bracketed(-5.0, 7.0, kink).unwrap() - 1.0).abs() < 1e-12);
         // no sign change: refused
         assert!(solve_bracketed(0.0, 1.0, |x| (1.0 + x, 1.0)).is_none());

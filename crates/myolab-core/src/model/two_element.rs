@@ -38,7 +38,25 @@ pub struct TwoElementParams {
 
 impl TwoElementParams {
     /// Every parameter's name, as in the TOML files and [`Self::field_mut`].
-    pub const NAMES: [&'static str; 17] = ["f_max_n", "l_opt_mm", "tendon_slack_mm", "pennation_deg", "fl_omega", "fl_beta", "fl_rho", "v_max_lopt_per_s", "fv_curvature", "fv_f_ecc", "fv_ecc_slope_ratio", "tendon_strain_at_fmax", "tendon_k_toe", "force_capacity_floor", "pe_scale", "pe_shape", "pe_slack_lopt"];
+    pub const NAMES: [&'static str; 17] = [
+        "f_max_n",
+        "l_opt_mm",
+        "tendon_slack_mm",
+        "pennation_deg",
+        "fl_omega",
+        "fl_beta",
+        "fl_rho",
+        "v_max_lopt_per_s",
+        "fv_curvature",
+        "fv_f_ecc",
+        "fv_ecc_slope_ratio",
+        "tendon_strain_at_fmax",
+        "tendon_k_toe",
+        "force_capacity_floor",
+        "pe_scale",
+        "pe_shape",
+        "pe_slack_lopt",
+    ];
 
     /// The parameter called `name`, for fitters that address parameters by name.
     pub fn field_mut(&mut self, name: &str) -> Option<&mut f64> {
@@ -261,6 +279,8 @@ impl TwoElement {
     /// solved for `L_CE` by bracketed Newton. This is the model's prediction for the plateau
     /// of an isometric contraction (`v_mt = 0`), the steady phase of a ramp or isotonic
     /// contraction, and a slow passive stretch (`A = 0`). Returns `(L_CE in mm, force in N)`.
+    // negated comparisons: NaN must take the error branch
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn steady_state(
         &self,
         activation: f64,
@@ -298,9 +318,7 @@ impl TwoElement {
                 -e.slope * ca / ls - c.slope * fv - p.slope,
             )
         };
-        let l = solve_bracketed(lo, hi, g)
-            .filter(|&l| l > 0.0)
-            .ok_or(err)?;
+        let l = solve_bracketed(lo, hi, g).filter(|&l| l > 0.0).ok_or(err)?;
         Ok((l, self.tendon(length_mm - l * ca) * self.params.f_max_n))
     }
 
@@ -321,6 +339,7 @@ impl TwoElement {
     /// a force within what the capacity floor δ carries gives `A = 0` (`BelowFloor`); an
     /// activation above `max_activation`, or a CE that would have to shorten at `v_max` or
     /// faster (`F_FV = 0`), gives `A = max_activation` (`Clipped`).
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn invert_activation(
         &self,
         length_mm: f64,
@@ -542,9 +561,11 @@ mod tests {
 
     #[test]
     fn parallel_element_adds_passive_force_and_keeps_the_jacobian_exact() {
-        let mut p = TwoElementParams::default();
-        p.pe_scale = 0.03;
-        p.pe_shape = 6.0;
+        let p = TwoElementParams {
+            pe_scale: 0.03,
+            pe_shape: 6.0,
+            ..Default::default()
+        };
         let m = TwoElement::new(p).unwrap();
         let off = model();
         // passive equilibrium at a long length: the PE carries force, the paper's model not
@@ -563,7 +584,10 @@ mod tests {
             let fd = (m.derivative(&a, drive, &[l_ce + h])[0]
                 - m.derivative(&a, drive, &[l_ce - h])[0])
                 / (2.0 * h);
-            assert!((j - fd).abs() < 1e-5 * fd.abs().max(1.0), "act {act}: {j} vs {fd}");
+            assert!(
+                (j - fd).abs() < 1e-5 * fd.abs().max(1.0),
+                "act {act}: {j} vs {fd}"
+            );
         }
         // PE pulling harder than the tendon: the fibre shortens at v_max, finite
         let v = m.derivative(&Activation(0.5), Drive::Length { length_mm: 60.0 }, &[55.0])[0];

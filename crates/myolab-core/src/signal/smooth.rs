@@ -115,6 +115,7 @@ fn local_fit(ts: &[f64], ys: &[f64], t0: f64, order: usize) -> (f64, f64) {
 }
 
 /// Gaussian elimination with partial pivoting on an `m × m` (m ≤ 4) system.
+#[allow(clippy::needless_range_loop)]
 fn solve_small(mut a: [[f64; 4]; 4], mut b: [f64; 4], m: usize) -> [f64; 4] {
     for col in 0..m {
         let piv = (col..m)
@@ -137,7 +138,11 @@ fn solve_small(mut a: [[f64; 4]; 4], mut b: [f64; 4], m: usize) -> [f64; 4] {
     let mut x = [0.0; 4];
     for r in (0..m).rev() {
         let s: f64 = (r + 1..m).map(|c| a[r][c] * x[c]).sum();
-        x[r] = if a[r][r] == 0.0 { 0.0 } else { (b[r] - s) / a[r][r] };
+        x[r] = if a[r][r] == 0.0 {
+            0.0
+        } else {
+            (b[r] - s) / a[r][r]
+        };
     }
     x
 }
@@ -150,12 +155,17 @@ mod tests {
 
     #[test]
     fn polynomials_up_to_the_order_are_reproduced_exactly() {
-        let t: Vec<f64> = (0..200).map(|i| i as f64 * 0.01 + 0.003 * (i % 3) as f64).collect();
+        let t: Vec<f64> = (0..200)
+            .map(|i| i as f64 * 0.01 + 0.003 * (i % 3) as f64)
+            .collect();
         let y: Vec<f64> = t.iter().map(|&t| 2.0 - 3.0 * t + 0.5 * t * t).collect();
         let s = savitzky_golay(&t, &y, 0.1, 2).unwrap();
         for i in 0..t.len() {
             assert!((s.values[i] - y[i]).abs() < 1e-9, "value at {i}");
-            assert!((s.derivatives[i] - (-3.0 + t[i])).abs() < 1e-8, "slope at {i}");
+            assert!(
+                (s.derivatives[i] - (-3.0 + t[i])).abs() < 1e-8,
+                "slope at {i}"
+            );
         }
     }
 
