@@ -393,3 +393,50 @@ fn screening_accepts_steady_trials_and_rejects_drift() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope.csv"));
 }
+
+/// The ready plans of the standard experiments recover the muscle their simulated
+/// recordings came from (truth in examples/plans/experiments/*.toml).
+#[test]
+fn ready_plans_of_the_standard_experiments_recover_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, &[(&str, f64)]); 4] = [
+        ("force-length", &[("f_max_n", 22.0), ("fl_omega", 1.0)]),
+        (
+            "passive-force-length",
+            &[("pe_scale", 0.03), ("pe_shape", 7.0)],
+        ),
+        ("series-elasticity", &[("tendon_strain_at_fmax", 0.05)]),
+        (
+            "force-velocity",
+            &[("v_max_lopt_per_s", 4.0), ("fv_curvature", 0.168_449)],
+        ),
+    ];
+    for (plan, truth) in cases {
+        let p = repo().join(format!("examples/plans/{plan}.toml"));
+        let out = dir.path().join(format!("{plan}.toml"));
+        let r = run_json(&[
+            "fit".as_ref(),
+            p.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--json".as_ref(),
+        ]);
+        assert_eq!(r["converged"], true, "{plan}");
+        for &(name, value) in truth {
+            let est = r["estimates"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e["name"] == name)
+                .unwrap()["value"]
+                .as_f64()
+                .unwrap();
+            // the passive stretch is read as a steady state at 2 mm/s: 0.3 % from the truth
+            assert!(
+                (est - value).abs() < 5e-3 * value,
+                "{plan} {name}: {est} vs {value}"
+            );
+        }
+        assert!(out.exists());
+    }
+}
