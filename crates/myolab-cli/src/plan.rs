@@ -12,16 +12,14 @@
 //! - errors are always computed against the raw measured force.
 
 use crate::experiment::{BuiltModel, ConfigError, ModelCfg};
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use myolab_core::activation::ActivationSignal;
-use myolab_core::boundary::Boundary;
-use myolab_core::integrate::Rk4;
 use myolab_core::model::two_element::Inversion;
 use myolab_core::model::{TwoElement, TwoElementParams};
 use myolab_core::signal::smooth::savitzky_golay;
-use myolab_core::signal::LengthProgram;
-use myolab_core::simulate::{simulate, Protocol};
-use myolab_fit::hill::{FreeParameter, HillFit, SteadyWindow, TraceWindow, LENGTH_OFFSET};
+use myolab_fit::hill::{
+    force_at_samples, FreeParameter, HillFit, SteadyWindow, TraceWindow, LENGTH_OFFSET,
+};
 use myolab_fit::Bound;
 use myolab_io::csv_source::ColumnMap;
 use myolab_io::recording::Role;
@@ -456,33 +454,9 @@ pub fn predict(
     let t0 = d.time_s[0];
     let times: Vec<f64> = d.time_s.iter().map(|t| t - t0).collect();
     let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
-    let duration = *times.last().expect("recordings have samples");
-    let prog = LengthProgram::sampled(times.clone(), lengths)?;
-    let b = Boundary::LengthControlled(prog);
     let shifted = shift_activation(act, t0, &times);
-    let rate = 1.0 / step_s;
-    let sim = simulate(
-        m,
-        &mut Rk4::new(step_s)?,
-        &Protocol {
-            activation: &shifted,
-            excitation: None,
-            boundary: &b,
-            duration_s: duration,
-            output_rate_hz: rate,
-        },
-    )
-    .with_context(|| format!("predicting trial `{}`", d.name))?;
-    let ts = sim.trace.column("time_s").expect("time column");
-    let fs = sim.trace.column("force_N").expect("force column");
-    Ok(times
-        .iter()
-        .map(|&t| {
-            let k = ((t * rate) as usize).min(ts.len() - 2);
-            let u = ((t - ts[k]) / (ts[k + 1] - ts[k])).clamp(0.0, 1.0);
-            fs[k] + u * (fs[k + 1] - fs[k])
-        })
-        .collect())
+    force_at_samples(m, &times, &lengths, &shifted, step_s)
+        .map_err(|e| anyhow!("predicting trial `{}`: {e}", d.name))
 }
 
 /// The activation on the trial's own clock (which starts at 0 in the simulation): sampled

@@ -190,28 +190,44 @@ impl Residuals for HillFit {
 pub fn simulate_trace(m: &TwoElement, offset: f64, w: &TraceWindow) -> Result<Vec<f64>, String> {
     let t0 = w.times_s[0];
     let times: Vec<f64> = w.times_s.iter().map(|t| t - t0).collect();
-    let lengths: Vec<f64> = w.lengths_mm.iter().map(|l| offset + l).collect();
     let duration = *times.last().expect("windows are not empty");
-    let prog = LengthProgram::sampled(times.clone(), lengths).map_err(|e| e.to_string())?;
     let act = ActivationSignal::prescribed(vec![0.0, duration.max(1e-9)], vec![w.activation; 2])
         .map_err(|e| e.to_string())?;
+    let lengths: Vec<f64> = w.lengths_mm.iter().map(|l| offset + l).collect();
+    force_at_samples(m, &times, &lengths, &act, w.step_s).map_err(|e| format!("{}: {e}", w.name))
+}
+
+/// The model's force (N) at sample times `times_s` (starting at 0) under the muscle-tendon
+/// lengths `lengths_mm` (linearly interpolated between samples) and activation `act` (on
+/// the same clock), integrated by RK4 at `step_s` from the equilibrium at the first sample,
+/// and interpolated linearly from the integrator's grid to the sample times.
+pub fn force_at_samples(
+    m: &TwoElement,
+    times_s: &[f64],
+    lengths_mm: &[f64],
+    act: &ActivationSignal,
+    step_s: f64,
+) -> Result<Vec<f64>, String> {
+    let duration = *times_s.last().ok_or("no samples")?;
+    let prog =
+        LengthProgram::sampled(times_s.to_vec(), lengths_mm.to_vec()).map_err(|e| e.to_string())?;
     let b = Boundary::LengthControlled(prog);
-    let rate = 1.0 / w.step_s;
+    let rate = 1.0 / step_s;
     let sim = simulate(
         m,
-        &mut Rk4::new(w.step_s).map_err(|e| e.to_string())?,
+        &mut Rk4::new(step_s).map_err(|e| e.to_string())?,
         &Protocol {
-            activation: &act,
+            activation: act,
             excitation: None,
             boundary: &b,
             duration_s: duration,
             output_rate_hz: rate,
         },
     )
-    .map_err(|e| format!("{}: {e}", w.name))?;
+    .map_err(|e| e.to_string())?;
     let ts = sim.trace.column("time_s").expect("time column");
     let fs = sim.trace.column("force_N").expect("force column");
-    Ok(times
+    Ok(times_s
         .iter()
         .map(|&t| {
             let k = ((t * rate) as usize).min(ts.len() - 2);
