@@ -626,7 +626,7 @@ fn read_channel(
 /// Spike times from a spike-time file (one column, or time and `trial` columns) or from a
 /// recording's stimulus channel or protocol. A CSV whose header has more than one column
 /// besides `trial` is taken to be a recording.
-fn read_stimulus_file(path: &Path, trial: Option<&str>) -> anyhow::Result<Vec<f64>> {
+pub fn read_stimulus_file(path: &Path, trial: Option<&str>) -> anyhow::Result<Vec<f64>> {
     use myolab_io::recording::Format;
     let is_recording = match myolab_io::open::detect(path)? {
         Format::AuroraDdf | Format::OpensimStorage => true,

@@ -9,6 +9,7 @@ mod plot;
 mod recordings_cmd;
 mod run;
 mod screen_cmd;
+mod study_cmd;
 mod validate_cmd;
 
 use anyhow::{Context, Result};
@@ -114,10 +115,35 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a study of the papers: `bluemel` (muscle-specific vs mean parameters).
+    Study {
+        #[command(subcommand)]
+        study: StudyKind,
+    },
     /// Run both seed models under the papers' protocols and write traces and figures.
     Demo {
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum StudyKind {
+    /// Blümel et al. (2012): activation fits, 4 configurations × muscles × 10 conditions,
+    /// NRMSD, statistics, Table 2 and Figs. 6-8 (default: the virtual population).
+    Bluemel {
+        /// Study configuration (TOML): seed, pattern spike files, or the user's muscles and
+        /// recordings. Default: the paper's design on the virtual population, seed 1.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output folder (results.json, report.md, figures; store/ keeps finished work).
+        #[arg(long)]
+        out: PathBuf,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
         #[arg(long)]
         json: bool,
     },
@@ -141,6 +167,15 @@ fn dispatch(cli: Cli) -> Result<()> {
         } => simulate_cmd(&experiment, &out, plot.as_deref(), json),
         Command::Models { json } => models_cmd::print(json),
         Command::Demo { out, json } => demo::run(&out, json),
+        Command::Study {
+            study:
+                StudyKind::Bluemel {
+                    config,
+                    out,
+                    threads,
+                    json,
+                },
+        } => study_cmd::bluemel_cmd(config.as_deref(), &out, threads, json),
         Command::Fit {
             plan,
             out,

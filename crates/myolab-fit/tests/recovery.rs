@@ -5,7 +5,7 @@ use myolab_core::boundary::Boundary;
 use myolab_core::model::presets::{stick_insect, STICK_INSECT_SET_LENGTH_MM};
 use myolab_core::model::FourElement;
 use myolab_core::signal::{Excitation, SpikeTrain};
-use myolab_fit::activation::LowPassFit;
+use myolab_fit::activation::{LowPassFit, Observable};
 use myolab_fit::{levenberg_marquardt, Bound, Options, Residuals};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -90,9 +90,11 @@ fn low_pass_activation_is_recovered_from_a_noisy_isometric_recording() {
             model,
             excitation: u,
             boundary: b,
-            recorded_force_mn: f,
+            recorded: f,
+            observable: Observable::Force,
             output_rate_hz: 1000.0,
             filter_dt_s: 1e-3,
+            step_s: 1e-4,
         }
     }
     let clean = make(&model, &u, &boundary, &[0.0; 1001])

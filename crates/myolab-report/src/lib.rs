@@ -6,6 +6,8 @@
 //! decimated per horizontal pixel keeping each bucket's minimum and maximum, so peaks
 //! survive and files stay small.
 
+pub mod bars;
+
 use std::fmt::Write;
 
 /// Colours of successive series (colour-blind-safe palette of Wong 2011).

@@ -12,6 +12,8 @@
 //!   tasks in flight.
 //! - **Visible**: a progress bar on stderr when it is a terminal, nothing otherwise.
 
+pub mod bluemel;
+
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

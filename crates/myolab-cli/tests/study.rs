@@ -1,0 +1,169 @@
+//! `myolab study bluemel` end to end: outputs, JSON, resumption after a kill, and the same
+//! study on recordings listed in a configuration.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn myolab() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_myolab"))
+}
+
+fn run_json(args: &[&std::ffi::OsStr]) -> serde_json::Value {
+    let o = myolab().args(args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+fn results(dir: &Path) -> serde_json::Value {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    v["results"]["nrmsd"].clone()
+}
+
+#[test]
+fn default_study_writes_tables_figures_and_p_values_and_resumes_after_a_kill() {
+    let tmp = tempfile::tempdir().unwrap();
+    let full = tmp.path().join("full");
+    let v = run_json(&[
+        "study".as_ref(),
+        "bluemel".as_ref(),
+        "--out".as_ref(),
+        full.as_os_str(),
+        "--json".as_ref(),
+    ]);
+    assert_eq!(v["simulations"], 360);
+    let configs = v["configurations"].as_array().unwrap();
+    assert_eq!(configs.len(), 4);
+    let mean = |k: usize| configs[k]["mean_nrmsd_both"].as_f64().unwrap();
+    // muscle-specific parameters simulate best (the paper's main result)
+    assert!(mean(0) < mean(1) && mean(0) < mean(2) && mean(0) < mean(3));
+    for key in [
+        "rm_anova_configs_both_gg",
+        "welch_isometric_vs_isotonic",
+        "filter_isometric_vs_isotonic",
+    ] {
+        let p = v["p_values"][key].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&p), "{key} {p}");
+    }
+    assert_eq!(
+        v["p_values"]["paired_t_configs"].as_object().unwrap().len(),
+        6
+    );
+    for f in [
+        "report.md",
+        "results.json",
+        "fig6.svg",
+        "fig7.svg",
+        "fig8-a.svg",
+        "fig8-d.svg",
+    ] {
+        assert!(full.join(f).exists(), "{f}");
+    }
+    let report = std::fs::read_to_string(full.join("report.md")).unwrap();
+    assert!(report.contains("virtual population") && report.contains("Table 2"));
+
+    // kill a run midway (one thread, so it is slow enough to catch), then resume
+    let part = tmp.path().join("part");
+    let mut child = myolab()
+        .args(["study", "bluemel", "--threads", "1", "--out"])
+        .arg(&part)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let store = part.join("store");
+    let started = std::time::Instant::now();
+    loop {
+        let n = std::fs::read_dir(&store).map(|d| d.count()).unwrap_or(0);
+        if n >= 20 || started.elapsed().as_secs() > 60 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !part.join("results.json").exists(),
+        "the killed run finished before the kill"
+    );
+    let stored = std::fs::read_dir(&store).unwrap().count();
+    assert!((20..450).contains(&stored), "{stored} stored");
+    let v2 = run_json(&[
+        "study".as_ref(),
+        "bluemel".as_ref(),
+        "--out".as_ref(),
+        part.as_os_str(),
+        "--json".as_ref(),
+    ]);
+    // the store may hold one temporary file of the task in flight when the kill came
+    assert!(v2["tasks_loaded"].as_u64().unwrap() + 1 >= stored as u64);
+    assert_eq!(results(&part), results(&full), "resumed results differ");
+}
+
+/// Write the virtual population's recordings as CSV files and run the study on them through
+/// a configuration: the user-recordings path, end to end.
+#[test]
+fn the_study_runs_on_recordings_listed_in_a_configuration() {
+    use myolab_study::bluemel::{self, Patterns, CONDITIONS};
+    let tmp = tempfile::tempdir().unwrap();
+    let patterns = Patterns::synthetic(1);
+    let muscles = bluemel::virtual_population(1, &patterns);
+    let mut cfg = String::from("seed = 1\n");
+    for m in muscles.iter().take(3) {
+        let p = m.params;
+        cfg.push_str(&format!(
+            "\n[[muscle]]\nname = \"{}\"\nparameters = {{ f_max_mn = {}, k3_per_mm2 = {}, gompertz_a = {}, gompertz_b = {}, c_pos = {}, c_neg = {}, v_max_scale_mm_per_s = {}, v_max_neg_mm_per_s = {}, damping_shortening_s_per_mm = {}, damping_lengthening_s_per_mm = {} }}\n[muscle.recordings]\n",
+            m.name, p.f_max_mn, p.k3_per_mm2, p.gompertz_a, p.gompertz_b, p.c_pos, p.c_neg, p.v_max_scale_mm_per_s, p.v_max_neg_mm_per_s, p.damping_shortening_s_per_mm, p.damping_lengthening_s_per_mm
+        ));
+        for (j, c) in CONDITIONS.iter().enumerate() {
+            let x = bluemel::virtual_recording(m, *c, &patterns, 1000 + j as u64).unwrap();
+            let col = if c.is_isotonic() {
+                "length_mm"
+            } else {
+                "force_mN"
+            };
+            let mut s = format!("time_s,{col}\n");
+            for (i, v) in x.iter().enumerate() {
+                s.push_str(&format!("{},{v}\n", i as f64 / 1000.0));
+            }
+            let file: PathBuf = tmp.path().join(format!("{}-{}.csv", m.name, c.key()));
+            std::fs::write(&file, s).unwrap();
+            cfg.push_str(&format!(
+                "\"{}\" = \"{}\"\n",
+                c.key(),
+                file.file_name().unwrap().to_str().unwrap()
+            ));
+        }
+    }
+    let cfg_path = tmp.path().join("study.toml");
+    std::fs::write(&cfg_path, &cfg).unwrap();
+    let out = tmp.path().join("out");
+    let v = run_json(&[
+        "study".as_ref(),
+        "bluemel".as_ref(),
+        "--config".as_ref(),
+        cfg_path.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--json".as_ref(),
+    ]);
+    assert_eq!(v["source"], "recordings");
+    assert_eq!(v["simulations"], 4 * 3 * 10);
+    let a = v["configurations"][0]["mean_nrmsd_both"].as_f64().unwrap();
+    assert!(a.is_finite() && a < 10.0, "muscle-specific NRMSD {a}");
+
+    // a condition that is not one of the ten is named with its line
+    std::fs::write(&cfg_path, cfg.replacen("\"iso-40hz\"", "\"iso-45hz\"", 1)).unwrap();
+    let o = myolab()
+        .args(["study", "bluemel", "--config"])
+        .arg(&cfg_path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("study.toml") && err.contains("iso-45hz"),
+        "{err}"
+    );
+}
