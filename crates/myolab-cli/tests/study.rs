@@ -167,3 +167,47 @@ fn the_study_runs_on_recordings_listed_in_a_configuration() {
         "{err}"
     );
 }
+
+/// Spike-time files for the physiological patterns: files holding the synthetic patterns
+/// reproduce the default study exactly.
+#[test]
+fn pattern_files_replace_the_synthetic_patterns() {
+    use myolab_study::bluemel::Patterns;
+    let tmp = tempfile::tempdir().unwrap();
+    let p = Patterns::synthetic(1);
+    let mut cfg = String::from("seed = 1\npattern_files = [");
+    for (k, times) in p.0.iter().enumerate() {
+        let f = tmp.path().join(format!("p{}.csv", k + 1));
+        let mut s = String::new();
+        for t in times {
+            s.push_str(&format!("{t}\n"));
+        }
+        std::fs::write(&f, s).unwrap();
+        cfg.push_str(&format!(
+            "{}\"p{}.csv\"",
+            if k > 0 { ", " } else { "" },
+            k + 1
+        ));
+    }
+    cfg.push_str("]\n");
+    let cfg_path = tmp.path().join("study.toml");
+    std::fs::write(&cfg_path, cfg).unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    run_json(&[
+        "study".as_ref(),
+        "bluemel".as_ref(),
+        "--out".as_ref(),
+        a.as_os_str(),
+        "--json".as_ref(),
+    ]);
+    run_json(&[
+        "study".as_ref(),
+        "bluemel".as_ref(),
+        "--config".as_ref(),
+        cfg_path.as_os_str(),
+        "--out".as_ref(),
+        b.as_os_str(),
+        "--json".as_ref(),
+    ]);
+    assert_eq!(results(&a), results(&b));
+}

@@ -6,6 +6,7 @@
 
 pub mod degroote;
 pub mod four_element;
+pub mod huxley;
 pub mod mujoco;
 pub mod presets;
 pub mod two_element;
