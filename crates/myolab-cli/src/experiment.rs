@@ -315,7 +315,7 @@ impl ModelCfg {
 }
 
 /// Apply the `[model.parameters]` overrides to a preset, refusing unknown names.
-fn overlay<T: serde::Serialize + serde::de::DeserializeOwned>(
+pub fn overlay<T: serde::Serialize + serde::de::DeserializeOwned>(
     base: T,
     over: Option<&toml::Table>,
 ) -> Result<T, ConfigError> {

@@ -147,6 +147,19 @@ enum StudyKind {
         #[arg(long)]
         json: bool,
     },
+    /// Perreault et al.: the Hill model's error on a Huxley virtual muscle, by stimulation
+    /// rate, perturbation amplitude and bandwidth; natural activation and screening.
+    Perreault {
+        /// Study configuration (TOML): seed, perturbation_seed, threshold_percent, [muscle].
+        #[arg(long)]
+        config: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() {
@@ -176,6 +189,15 @@ fn dispatch(cli: Cli) -> Result<()> {
                     json,
                 },
         } => study_cmd::bluemel_cmd(config.as_deref(), &out, threads, json),
+        Command::Study {
+            study:
+                StudyKind::Perreault {
+                    config,
+                    out,
+                    threads,
+                    json,
+                },
+        } => study_cmd::perreault_cmd(config.as_deref(), &out, threads, json),
         Command::Fit {
             plan,
             out,

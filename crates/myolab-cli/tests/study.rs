@@ -211,3 +211,84 @@ fn pattern_files_replace_the_synthetic_patterns() {
     ]);
     assert_eq!(results(&a), results(&b));
 }
+
+/// The Perreault study on the Huxley virtual muscle: the paper's qualitative findings are
+/// checked, not its numbers (docs/studies.md compares those); a rerun loads everything and
+/// gives the same results; one thread gives the same results as two.
+#[test]
+fn perreault_study_reproduces_the_papers_trends_and_is_deterministic() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    let args = |dir: &Path, threads: &str| -> Vec<std::ffi::OsString> {
+        vec![
+            "study".into(),
+            "perreault".into(),
+            "--out".into(),
+            dir.into(),
+            "--threads".into(),
+            threads.into(),
+            "--json".into(),
+        ]
+    };
+    let run = |v: Vec<std::ffi::OsString>| {
+        let o = myolab().args(&v).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let v = run(args(&a, "2"));
+    let err = |name: &str| {
+        v["electrical"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["trial"] == name)
+            .unwrap()["percent_rms"]
+            .as_f64()
+            .unwrap()
+    };
+    // near-tetanic rates and small movements: under 10 %
+    assert!(err("const100hz-5hz-1mm") < 10.0);
+    // larger, faster movements: larger errors, at every rate
+    for rate in ["10", "20", "30", "100"] {
+        assert!(
+            err(&format!("const{rate}hz-5hz-8mm")) > 2.0 * err(&format!("const{rate}hz-5hz-1mm"))
+        );
+    }
+    // equal velocity, equal error whatever the amplitude: 5 Hz ±8 mm vs 10 Hz ±4 mm
+    for rate in ["10", "20", "30", "100"] {
+        let (x, y) = (
+            err(&format!("const{rate}hz-5hz-8mm")),
+            err(&format!("const{rate}hz-10hz-4mm")),
+        );
+        assert!((x - y).abs() < 0.25 * x.max(y), "{rate} Hz: {x} vs {y}");
+    }
+    for f in v["velocity_fits"].as_array().unwrap() {
+        assert!(
+            f["slope_percent_per_mm_per_s"].as_f64().unwrap() > 0.0,
+            "{f}"
+        );
+    }
+    // screening rejects every drifting trial
+    let sc = &v["screening"];
+    assert_eq!(sc["rejected_drifting"], sc["drifting"]);
+    for f in [
+        "report.md",
+        "fig1b.svg",
+        "fig2a.svg",
+        "fig2b.svg",
+        "fig3b.svg",
+        "fig3c.svg",
+        "results.json",
+    ] {
+        assert!(a.join(f).exists(), "{f}");
+    }
+    // a rerun finds everything stored
+    let again = run(args(&a, "2"));
+    assert_eq!(again["tasks_run"], 0);
+    assert_eq!(again["electrical"], v["electrical"]);
+    // one thread: the same numbers
+    let b = tmp.path().join("b");
+    let one = run(args(&b, "1"));
+    assert_eq!(one["electrical"], v["electrical"]);
+    assert_eq!(one["natural"], v["natural"]);
+}

@@ -466,10 +466,13 @@ impl Design {
                 spikes,
             } => {
                 // a digest of the data: changed recordings are not mistaken for stored work
-                let mut h = 0xcbf2_9ce4_8422_2325u64;
-                for v in traces[i].iter().flatten().chain(spikes[i].iter().flatten()) {
-                    h = (h ^ v.to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
-                }
+                let bytes: Vec<u8> = traces[i]
+                    .iter()
+                    .flatten()
+                    .chain(spikes[i].iter().flatten())
+                    .flat_map(|v| v.to_le_bytes())
+                    .collect();
+                let h = crate::fnv1a(&bytes);
                 format!(
                     "{}|{h:016x}",
                     serde_json::to_string(&muscles[i].1).expect("serialises")

@@ -13,6 +13,7 @@
 //! - **Visible**: a progress bar on stderr when it is a terminal, nothing otherwise.
 
 pub mod bluemel;
+pub mod perreault;
 
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use std::path::{Path, PathBuf};
