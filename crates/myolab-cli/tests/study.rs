@@ -298,16 +298,28 @@ fn perreault_configuration_errors_name_the_file_and_key() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("p.toml");
     for (text, needle) in [
-        ("seed = 2\n[muscle]\nf1_per_second = 100.0\n", "f1_per_second"),
+        (
+            "seed = 2\n[muscle]\nf1_per_second = 100.0\n",
+            "f1_per_second",
+        ),
         ("seed = 2\n[muscle]\ndx_h = 0.5\n", "dx_h"),
         ("seed = 2\nthreshold = 20.0\n", "threshold"),
     ] {
         std::fs::write(&cfg, text).unwrap();
         let out = tmp.path().join("out");
-        let o = myolab().args(["study", "perreault", "--config"]).arg(&cfg).arg("--out").arg(&out).output().unwrap();
+        let o = myolab()
+            .args(["study", "perreault", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{text}");
-        assert!(err.contains("p.toml") && err.contains(needle), "{text}: {err}");
+        assert!(
+            err.contains("p.toml") && err.contains(needle),
+            "{text}: {err}"
+        );
         assert!(!out.join("results.json").exists());
     }
 }

@@ -9,6 +9,7 @@ pub mod four_element;
 pub mod huxley;
 pub mod mujoco;
 pub mod presets;
+pub mod thelen;
 pub mod two_element;
 
 pub use four_element::{FourElement, FourElementMassless, FourElementParams};
