@@ -82,6 +82,20 @@ fn steady(name: &str, r: &Rec, from_s: f64, act: f64, v: f64) -> SteadyWindow {
     }
 }
 
+/// A trace window of a tetanic recording from `from_s` on.
+fn tetanic_trace(name: &str, r: &Rec, from_s: f64) -> TraceWindow {
+    let k: Vec<usize> = (0..r.t.len()).filter(|&i| r.t[i] >= from_s).collect();
+    TraceWindow {
+        name: name.into(),
+        activation: 1.0,
+        times_s: k.iter().map(|&i| r.t[i]).collect(),
+        lengths_mm: k.iter().map(|&i| r.l[i]).collect(),
+        forces_n: k.iter().map(|&i| r.f[i]).collect(),
+        weight: 1.0,
+        step_s: 1e-4,
+    }
+}
+
 fn free(name: &str, bound: Bound, initial: f64) -> FreeParameter {
     FreeParameter {
         name: name.into(),
@@ -188,16 +202,7 @@ fn series_elasticity_from_quick_releases() {
                 // a tetanus held at OFFSET, released by `step` mm in 2 ms at 0.5 s
                 let prog = LengthProgram::ramp(OFFSET, OFFSET - step, step / 0.002, 0.5).unwrap();
                 let rec = record(p, 1.0, prog, 0.6, seed * 10 + i as u64);
-                let k: Vec<usize> = (0..rec.t.len()).filter(|&i| rec.t[i] >= 0.45).collect();
-                TraceWindow {
-                    name: format!("release{step}"),
-                    activation: 1.0,
-                    times_s: k.iter().map(|&i| rec.t[i]).collect(),
-                    lengths_mm: k.iter().map(|&i| rec.l[i]).collect(),
-                    forces_n: k.iter().map(|&i| rec.f[i]).collect(),
-                    weight: 1.0,
-                    step_s: 1e-4,
-                }
+                tetanic_trace(&format!("release{step}"), &rec, 0.45)
             })
             .collect();
         let mut base = p;
@@ -232,16 +237,7 @@ fn force_velocity_from_ramp_contractions() {
                 let dur = 12.0 / speed;
                 let prog = LengthProgram::ramp(OFFSET + 6.0, OFFSET - 6.0, speed, 0.5).unwrap();
                 let rec = record(p, 1.0, prog, 0.5 + dur, seed * 10 + i as u64);
-                let k: Vec<usize> = (0..rec.t.len()).filter(|&i| rec.t[i] >= 0.45).collect();
-                TraceWindow {
-                    name: format!("ramp{speed}"),
-                    activation: 1.0,
-                    times_s: k.iter().map(|&i| rec.t[i]).collect(),
-                    lengths_mm: k.iter().map(|&i| rec.l[i]).collect(),
-                    forces_n: k.iter().map(|&i| rec.f[i]).collect(),
-                    weight: 1.0,
-                    step_s: 1e-4,
-                }
+                tetanic_trace(&format!("ramp{speed}"), &rec, 0.45)
             })
             .collect();
         let mut base = p;
