@@ -1,15 +1,16 @@
 //! `myolab`: build, simulate, fit and validate Hill-type muscle models.
 
+mod bluemel_cmd;
 mod demo;
 mod experiment;
 mod locate;
 mod models_cmd;
+mod perreault_cmd;
 mod plan;
 mod plot;
 mod recordings_cmd;
 mod run;
 mod screen_cmd;
-mod study_cmd;
 mod validate_cmd;
 
 use anyhow::{Context, Result};
@@ -188,7 +189,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                     threads,
                     json,
                 },
-        } => study_cmd::bluemel_cmd(config.as_deref(), &out, threads, json),
+        } => bluemel_cmd::bluemel_cmd(config.as_deref(), &out, threads, json),
         Command::Study {
             study:
                 StudyKind::Perreault {
@@ -197,7 +198,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                     threads,
                     json,
                 },
-        } => study_cmd::perreault_cmd(config.as_deref(), &out, threads, json),
+        } => perreault_cmd::perreault_cmd(config.as_deref(), &out, threads, json),
         Command::Fit {
             plan,
             out,

@@ -7,19 +7,12 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use myolab_core::activation::{ActivationDynamics, ActivationSignal, FirstOrder, LowPass};
 use myolab_core::boundary::{Boundary, ServoLever};
-use myolab_core::integrate::{Integrator, OdeSystem, Rk4, Sdirk2};
+use myolab_core::integrate::{Decay, Integrator, Rk4, Sdirk2};
 use myolab_core::model::presets::{cat_soleus, stick_insect, STICK_INSECT_SET_LENGTH_MM};
 use myolab_core::model::{FourElement, TwoElement};
 use myolab_core::signal::length::BandLimitedNoise;
 use myolab_core::signal::{Excitation, LengthProgram, SpikeTrain};
 use myolab_core::simulate::{simulate, Protocol};
-
-struct Decay;
-impl OdeSystem<1> for Decay {
-    fn rhs(&mut self, _t: f64, y: &[f64; 1]) -> [f64; 1] {
-        [-y[0]]
-    }
-}
 
 fn cat_activation() -> (Excitation, ActivationSignal) {
     let s = SpikeTrain::constant_rate(20.0, 0.0, 1.0).unwrap();

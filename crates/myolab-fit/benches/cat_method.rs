@@ -4,7 +4,7 @@
 //! RK4 baseline as the simulate bench, measured in the same run.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use myolab_core::integrate::{Integrator, OdeSystem, Rk4};
+use myolab_core::integrate::{Decay, Integrator, Rk4};
 use myolab_core::model::presets;
 use myolab_core::signal::smooth::savitzky_golay;
 use myolab_fit::hill::{FreeParameter, HillFit, SteadyWindow};
@@ -14,13 +14,6 @@ use myolab_io::csv_source::ColumnMap;
 use myolab_io::open::read_recording;
 use myolab_io::recording::Role;
 use std::path::{Path, PathBuf};
-
-struct Decay;
-impl OdeSystem<1> for Decay {
-    fn rhs(&mut self, _t: f64, y: &[f64; 1]) -> [f64; 1] {
-        [-y[0]]
-    }
-}
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")

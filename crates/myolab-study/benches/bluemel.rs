@@ -3,16 +3,9 @@
 //! on all cores, from an empty store, with the same RK4 baseline as the other benches.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use myolab_core::integrate::{Integrator, OdeSystem, Rk4};
+use myolab_core::integrate::{Decay, Integrator, Rk4};
 use myolab_study::bluemel::{self, Design, Patterns, Source};
 use myolab_study::Runner;
-
-struct Decay;
-impl OdeSystem<1> for Decay {
-    fn rhs(&mut self, _t: f64, y: &[f64; 1]) -> [f64; 1] {
-        [-y[0]]
-    }
-}
 
 fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("bluemel_study");

@@ -4,16 +4,9 @@
 //! baseline as the other benches. About 20 s per iteration: 10 samples take minutes.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use myolab_core::integrate::{Integrator, OdeSystem, Rk4};
+use myolab_core::integrate::{Decay, Integrator, Rk4};
 use myolab_core::model::huxley::HuxleyParams;
 use myolab_study::{perreault, Runner};
-
-struct Decay;
-impl OdeSystem<1> for Decay {
-    fn rhs(&mut self, _t: f64, y: &[f64; 1]) -> [f64; 1] {
-        [-y[0]]
-    }
-}
 
 fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("perreault_study");

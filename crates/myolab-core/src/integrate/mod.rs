@@ -115,3 +115,14 @@ pub(crate) fn check_finite<const N: usize>(y: &[f64; N], t: f64) -> Result<(), S
 
 #[cfg(test)]
 mod tests;
+
+/// `y' = −y`: the workload of every benchmark's baseline (1000 RK4 steps of 1 ms), which
+/// measures the integrator's own overhead so that benchmark figures can be given as ratios
+/// on a shared, noisy machine (BENCHMARKS.md).
+pub struct Decay;
+
+impl OdeSystem<1> for Decay {
+    fn rhs(&mut self, _t: f64, y: &[f64; 1]) -> [f64; 1] {
+        [-y[0]]
+    }
+}
