@@ -87,6 +87,39 @@ fn err(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// Dormand-Prince at three tolerances and RK4 at 1 ms on one muscle and scenario: a JSON row
+/// each with the time per simulated second and the force error against the reference.
+fn time_integrators<S: OdeSystem<2>>(
+    muscle: &str,
+    scenario: &str,
+    ode: impl Fn() -> S,
+    y0: [f64; 2],
+    force: impl Fn(f64, &[f64; 2]) -> f64 + Copy,
+    fref: &[f64],
+) -> Vec<String> {
+    let row = |integrator: String, secs: f64, f: Vec<f64>| {
+        format!(
+            r#"{{"muscle":"{muscle}","scenario":"{scenario}","integrator":"{integrator}","seconds_per_sim_s":{secs},"max_force_error_n":{}}}"#,
+            err(&f, fref)
+        )
+    };
+    let mut rows = Vec::new();
+    for rtol in [1e-4, 1e-6, 1e-8] {
+        let (secs, f) = timed(|| {
+            run(
+                &mut ode(),
+                &mut DormandPrince::new(rtol, rtol * 1e-2, 1e-3).unwrap(),
+                y0,
+                force,
+            )
+        });
+        rows.push(row(format!("dopri rtol {rtol:e}"), secs, f));
+    }
+    let (secs, f) = timed(|| run(&mut ode(), &mut Rk4::new(1e-3).unwrap(), y0, force));
+    rows.push(row("rk4 1 ms".into(), secs, f));
+    rows
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let (dir, out) = (&args[1], &args[2]);
@@ -130,62 +163,24 @@ fn main() {
         // Thelen
         let (fref, y0, _) = reference(dir, &format!("opensim_thelen_{scenario}.csv"));
         let fth = |t: f64, y: &[f64; 2]| thelen.state(y[0], y[1], len(t)).unwrap().tendon_force;
-        for rtol in [1e-4, 1e-6, 1e-8] {
-            let (secs, f) = timed(|| {
-                let mut ode = ThelenOde {
-                    muscle: &thelen,
-                    excitation: exc,
-                    length: len,
-                };
-                run(
-                    &mut ode,
-                    &mut DormandPrince::new(rtol, rtol * 1e-2, 1e-3).unwrap(),
-                    y0,
-                    fth,
-                )
-            });
-            rows.push(format!(r#"{{"muscle":"thelen","scenario":"{scenario}","integrator":"dopri rtol {rtol:e}","seconds_per_sim_s":{secs},"max_force_error_n":{}}}"#, err(&f, &fref)));
-        }
-        let (secs, f) = timed(|| {
-            let mut ode = ThelenOde {
-                muscle: &thelen,
-                excitation: exc,
-                length: len,
-            };
-            run(&mut ode, &mut Rk4::new(1e-3).unwrap(), y0, fth)
-        });
-        rows.push(format!(r#"{{"muscle":"thelen","scenario":"{scenario}","integrator":"rk4 1 ms","seconds_per_sim_s":{secs},"max_force_error_n":{}}}"#, err(&f, &fref)));
+        let ode = || ThelenOde {
+            muscle: &thelen,
+            excitation: exc,
+            length: len,
+        };
+        rows.extend(time_integrators("thelen", scenario, ode, y0, fth, &fref));
         // DeGroote
         let (fref, _, y0) = reference(dir, &format!("opensim_degroote_{scenario}.csv"));
         let fdg = |t: f64, y: &[f64; 2]| {
             let (l, v) = kin(t);
             degroote.state(y[0], y[1], l, v).unwrap().tendon_force
         };
-        for rtol in [1e-4, 1e-6, 1e-8] {
-            let (secs, f) = timed(|| {
-                let mut ode = DeGrooteOde {
-                    muscle: &degroote,
-                    excitation: exc,
-                    kinematics: kin,
-                };
-                run(
-                    &mut ode,
-                    &mut DormandPrince::new(rtol, rtol * 1e-2, 1e-3).unwrap(),
-                    y0,
-                    fdg,
-                )
-            });
-            rows.push(format!(r#"{{"muscle":"degroote","scenario":"{scenario}","integrator":"dopri rtol {rtol:e}","seconds_per_sim_s":{secs},"max_force_error_n":{}}}"#, err(&f, &fref)));
-        }
-        let (secs, f) = timed(|| {
-            let mut ode = DeGrooteOde {
-                muscle: &degroote,
-                excitation: exc,
-                kinematics: kin,
-            };
-            run(&mut ode, &mut Rk4::new(1e-3).unwrap(), y0, fdg)
-        });
-        rows.push(format!(r#"{{"muscle":"degroote","scenario":"{scenario}","integrator":"rk4 1 ms","seconds_per_sim_s":{secs},"max_force_error_n":{}}}"#, err(&f, &fref)));
+        let ode = || DeGrooteOde {
+            muscle: &degroote,
+            excitation: exc,
+            kinematics: kin,
+        };
+        rows.extend(time_integrators("degroote", scenario, ode, y0, fdg, &fref));
         // MuJoCo's muscle, rigid tendon, Euler at 1 ms
         let mj = MujocoMuscle::new(
             [0.75, 1.05, 1000.0, 200.0, 0.5, 1.6, 10.0, 1.3, 1.2],
