@@ -8,7 +8,6 @@
 //! checked against it. The sine case starts moving, where OpenSim initialises by a
 //! velocity-sharing heuristic that myolab does not reproduce.
 
-use myolab_core::integrate::{DormandPrince, Integrator};
 use myolab_core::model::thelen::*;
 
 mod common;
@@ -86,35 +85,20 @@ fn check(file: &str, excitation: impl Fn(f64) -> f64 + Copy, length: impl Fn(f64
         }
     }
     // the trajectory from OpenSim's initial state
-    let mut y = [rows[0][a], rows[0][lm]];
     let mut ode = ThelenOde {
         muscle: &m,
         excitation,
         length,
     };
-    let mut dp = DormandPrince::new(1e-11, 1e-13, 1e-3).unwrap();
-    let mut worst: f64 = 0.0;
-    for (k, r) in rows.iter().enumerate() {
-        if k > 0 {
-            dp.advance(&mut ode, rows[k - 1][t], r[t], &mut y).unwrap();
-        }
-        let s = m.state(y[0], y[1], length(r[t])).unwrap();
-        assert!(
-            (y[0] - r[a]).abs() < 1e-9,
-            "{file} activation at {}: {} vs {}",
-            r[t],
-            y[0],
-            r[a]
-        );
-        assert!(
-            (s.tendon_force - r[ft]).abs() < 1e-3,
-            "{file} tendon force at {}: {} vs {}",
-            r[t],
-            s.tendon_force,
-            r[ft]
-        );
-        worst = worst.max((s.tendon_force - r[ft]).abs());
-    }
+    let worst = common::check_trajectory(
+        file,
+        &h,
+        &rows,
+        &mut ode,
+        [rows[0][a], rows[0][lm]],
+        |t, y| m.state(y[0], y[1], length(t)).unwrap().tendon_force,
+        |_, _, _| {},
+    );
     eprintln!("{file}: curves within {worst_curve:e} (relative); max |tendon force difference| {worst:e} N over {} samples", rows.len());
 }
 

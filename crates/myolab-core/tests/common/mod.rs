@@ -59,3 +59,50 @@ pub fn isostep_excitation(t: f64) -> f64 {
     }
     PTS[PTS.len() - 1].1
 }
+
+/// Integrate a two-state muscle `[a, ·]` from sample to sample of a reference with
+/// Dormand-Prince (rtol 1e-11) and check, at every sample, activation to 1e-9 and tendon
+/// force to 1e-3 N (1e-6 of the harness's F_max). `tendon_force(t, y)` reads the force from
+/// the state; `extra(t, y, row)` may check more. Returns the worst force difference (N).
+#[allow(dead_code)] // not every parity test uses it
+pub fn check_trajectory<S: myolab_core::integrate::OdeSystem<2>>(
+    file: &str,
+    header: &[String],
+    rows: &[Vec<f64>],
+    ode: &mut S,
+    y0: [f64; 2],
+    tendon_force: impl Fn(f64, &[f64; 2]) -> f64,
+    extra: impl Fn(f64, &[f64; 2], &[f64]),
+) -> f64 {
+    use myolab_core::integrate::{DormandPrince, Integrator};
+    let (t, a, ft) = (
+        col(header, "time"),
+        col(header, "activation"),
+        col(header, "tendon_force"),
+    );
+    let mut dp = DormandPrince::new(1e-11, 1e-13, 1e-3).unwrap();
+    let mut y = y0;
+    let mut worst: f64 = 0.0;
+    for (k, r) in rows.iter().enumerate() {
+        if k > 0 {
+            dp.advance(ode, rows[k - 1][t], r[t], &mut y).unwrap();
+        }
+        let f = tendon_force(r[t], &y);
+        assert!(
+            (y[0] - r[a]).abs() < 1e-9,
+            "{file} activation at {}: {} vs {}",
+            r[t],
+            y[0],
+            r[a]
+        );
+        assert!(
+            (f - r[ft]).abs() < 1e-3,
+            "{file} tendon force at {}: {f} vs {}",
+            r[t],
+            r[ft]
+        );
+        extra(r[t], &y, r);
+        worst = worst.max((f - r[ft]).abs());
+    }
+    worst
+}
