@@ -1,15 +1,9 @@
 //! End-to-end runs of the `myolab` binary.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
-fn myolab() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_myolab"))
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{myolab, repo};
 
 fn examples() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(repo().join("examples"))

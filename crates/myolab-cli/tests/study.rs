@@ -1,18 +1,11 @@
-//! `myolab study bluemel` end to end: outputs, JSON, resumption after a kill, and the same
-//! study on recordings listed in a configuration.
+//! `myolab study bluemel` and `myolab study perreault` end to end: outputs, JSON,
+//! resumption after a kill, determinism, and the Blümel study on listed recordings.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
-fn myolab() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_myolab"))
-}
-
-fn run_json(args: &[&std::ffi::OsStr]) -> serde_json::Value {
-    let o = myolab().args(args).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
+mod common;
+use common::{myolab, run_json};
 
 fn results(dir: &Path) -> serde_json::Value {
     let v: serde_json::Value =
@@ -24,7 +17,7 @@ fn results(dir: &Path) -> serde_json::Value {
 fn default_study_writes_tables_figures_and_p_values_and_resumes_after_a_kill() {
     let tmp = tempfile::tempdir().unwrap();
     let full = tmp.path().join("full");
-    let v = run_json(&[
+    let v = run_json([
         "study".as_ref(),
         "bluemel".as_ref(),
         "--out".as_ref(),
@@ -88,7 +81,7 @@ fn default_study_writes_tables_figures_and_p_values_and_resumes_after_a_kill() {
     );
     let stored = std::fs::read_dir(&store).unwrap().count();
     assert!((20..450).contains(&stored), "{stored} stored");
-    let v2 = run_json(&[
+    let v2 = run_json([
         "study".as_ref(),
         "bluemel".as_ref(),
         "--out".as_ref(),
@@ -138,7 +131,7 @@ fn the_study_runs_on_recordings_listed_in_a_configuration() {
     let cfg_path = tmp.path().join("study.toml");
     std::fs::write(&cfg_path, &cfg).unwrap();
     let out = tmp.path().join("out");
-    let v = run_json(&[
+    let v = run_json([
         "study".as_ref(),
         "bluemel".as_ref(),
         "--config".as_ref(),
@@ -193,14 +186,14 @@ fn pattern_files_replace_the_synthetic_patterns() {
     let cfg_path = tmp.path().join("study.toml");
     std::fs::write(&cfg_path, cfg).unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
-    run_json(&[
+    run_json([
         "study".as_ref(),
         "bluemel".as_ref(),
         "--out".as_ref(),
         a.as_os_str(),
         "--json".as_ref(),
     ]);
-    run_json(&[
+    run_json([
         "study".as_ref(),
         "bluemel".as_ref(),
         "--config".as_ref(),

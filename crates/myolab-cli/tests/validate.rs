@@ -8,21 +8,9 @@ use myolab_core::signal::{Excitation, LengthProgram};
 use myolab_core::simulate::{simulate, Protocol};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn myolab() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_myolab"))
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn run_json(args: &[&std::ffi::OsStr]) -> serde_json::Value {
-    let o = myolab().args(args).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
-}
+mod common;
+use common::{myolab, repo, run_json};
 
 fn trial<'a>(v: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
     v["trials"]
@@ -38,7 +26,7 @@ fn herzog_leonard_plan_fits_predicts_and_reloads() {
     let plan = repo().join("examples/herzog-leonard-2002.toml");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("v");
-    let v = run_json(&[
+    let v = run_json([
         "validate".as_ref(),
         plan.as_os_str(),
         "--out".as_ref(),
@@ -98,7 +86,7 @@ fn herzog_leonard_plan_fits_predicts_and_reloads() {
     // the fitted file reloads and gives the same predictions
     let out2 = dir.path().join("v2");
     let fitted = out.join("fitted.toml");
-    let v2 = run_json(&[
+    let v2 = run_json([
         "validate".as_ref(),
         plan.as_os_str(),
         "--out".as_ref(),
@@ -117,7 +105,7 @@ fn herzog_leonard_plan_fits_predicts_and_reloads() {
     }
     // `myolab fit` alone writes the same model
     let f2 = dir.path().join("fit.toml");
-    let r = run_json(&[
+    let r = run_json([
         "fit".as_ref(),
         plan.as_os_str(),
         "--out".as_ref(),
@@ -247,7 +235,7 @@ fn the_same_plan_runs_on_other_recordings_of_the_design() {
     let plan = dir.path().join("plan.toml");
     std::fs::write(&plan, changed).unwrap();
     let out = dir.path().join("v");
-    let v = run_json(&[
+    let v = run_json([
         "validate".as_ref(),
         plan.as_os_str(),
         "--out".as_ref(),
@@ -372,7 +360,7 @@ fn screening_accepts_steady_trials_and_rejects_drift() {
     assert!(c[0]["fraction"].as_f64().unwrap() < 0.05, "{c:?}");
     assert!(std::fs::read_to_string(&table).unwrap().lines().count() == 4);
     // a reference screened against the references is itself, exactly
-    let one = run_json(&[
+    let one = run_json([
         "screen".as_ref(),
         "--reference".as_ref(),
         refs[0].as_os_str(),
@@ -414,7 +402,7 @@ fn ready_plans_of_the_standard_experiments_recover_the_truth() {
     for (plan, truth) in cases {
         let p = repo().join(format!("examples/plans/{plan}.toml"));
         let out = dir.path().join(format!("{plan}.toml"));
-        let r = run_json(&[
+        let r = run_json([
             "fit".as_ref(),
             p.as_os_str(),
             "--out".as_ref(),
