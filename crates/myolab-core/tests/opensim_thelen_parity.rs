@@ -13,13 +13,13 @@ use myolab_core::model::thelen::*;
 mod common;
 use common::{col, isostep_excitation};
 
-fn muscle() -> Thelen {
+fn muscle(pennation: f64) -> Thelen {
     // the reference harness's properties (opensim_params.json, thelen_*)
     Thelen::new(ThelenParams {
         max_isometric_force: 1000.0,
         optimal_fiber_length: 0.1,
         tendon_slack_length: 0.2,
-        pennation_angle_at_optimal: 0.0,
+        pennation_angle_at_optimal: pennation,
         max_contraction_velocity: 10.0,
         activation_time_constant: 0.015,
         deactivation_time_constant: 0.06,
@@ -50,9 +50,14 @@ fn properties_are_those_of_the_reference_osim_file() {
     );
 }
 
-fn check(file: &str, excitation: impl Fn(f64) -> f64 + Copy, length: impl Fn(f64) -> f64 + Copy) {
+fn check(
+    file: &str,
+    pennation: f64,
+    excitation: impl Fn(f64) -> f64 + Copy,
+    length: impl Fn(f64) -> f64 + Copy,
+) {
     let (h, rows) = common::reference("opensim", file);
-    let m = muscle();
+    let m = muscle(pennation);
     let c = |n: &str| col(&h, n);
     let (t, a, lm, ft) = (
         c("time"),
@@ -105,13 +110,18 @@ fn check(file: &str, excitation: impl Fn(f64) -> f64 + Copy, length: impl Fn(f64
 #[test]
 fn isostep_matches_opensim_and_starts_from_the_same_equilibrium() {
     let (h, rows) = common::reference("opensim", "opensim_thelen_isostep.csv");
-    let lm0 = muscle().static_equilibrium(0.05, 0.3).unwrap();
+    let lm0 = muscle(0.0).static_equilibrium(0.05, 0.3).unwrap();
     let want = rows[0][col(&h, "fiber_length")];
     assert!(
         (lm0 - want).abs() < 1e-9,
         "equilibrium fibre length {lm0} vs OpenSim {want}"
     );
-    check("opensim_thelen_isostep.csv", isostep_excitation, |_| 0.3);
+    check(
+        "opensim_thelen_isostep.csv",
+        0.0,
+        isostep_excitation,
+        |_| 0.3,
+    );
 }
 
 #[test]
@@ -119,6 +129,18 @@ fn sine_matches_opensim() {
     use std::f64::consts::PI;
     check(
         "opensim_thelen_sine.csv",
+        0.0,
+        |_| 0.5,
+        |t| 0.30 + 0.02 * (2.0 * PI * t).sin(),
+    );
+}
+
+#[test]
+fn pennated_sine_matches_opensim() {
+    use std::f64::consts::PI;
+    check(
+        "opensim_thelen_sine_pennated.csv",
+        0.2,
         |_| 0.5,
         |t| 0.30 + 0.02 * (2.0 * PI * t).sin(),
     );

@@ -8,6 +8,7 @@
 //! convention of OpenSim and MuJoCo). Curves published with shortening-positive velocity
 //! (Hill 1938, Blümel et al. 2012) are rewritten accordingly, and their documentation says so.
 
+pub mod bezier;
 pub mod damping;
 pub mod elastic;
 pub mod force_length;

@@ -7,7 +7,9 @@
 pub mod degroote;
 pub mod four_element;
 pub mod huxley;
+pub mod millard;
 pub mod mujoco;
+pub mod opensim_common;
 pub mod presets;
 pub mod thelen;
 pub mod two_element;

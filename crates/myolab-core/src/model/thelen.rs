@@ -73,16 +73,16 @@ impl Default for ThelenParams {
     }
 }
 
-/// Activation rate (1/s).
+/// Activation rate (1/s): OpenSim's first-order activation dynamics
+/// ([`super::opensim_common::first_order_activation_rate`]).
 pub fn activation_derivative(a: f64, u: f64, p: &ThelenParams) -> f64 {
-    let u = u.clamp(0.0, 1.0);
-    let a = a.clamp(p.minimum_activation, 1.0);
-    let tau = if u > a {
-        p.activation_time_constant * (0.5 + 1.5 * a)
-    } else {
-        p.deactivation_time_constant / (0.5 + 1.5 * a)
-    };
-    (u - a) / tau
+    super::opensim_common::first_order_activation_rate(
+        a,
+        u,
+        p.activation_time_constant,
+        p.deactivation_time_constant,
+        p.minimum_activation,
+    )
 }
 
 /// Active force-length multiplier at normalised fibre length `l`.
