@@ -125,19 +125,8 @@ fn main() {
     let (dir, out) = (&args[1], &args[2]);
     let mut rows = Vec::new();
     let thelen = Thelen::new(ThelenParams::default()).unwrap();
-    let degroote = DeGroote::new(DeGrooteParams {
-        max_isometric_force: 1000.0,
-        optimal_fiber_length: 0.1,
-        tendon_slack_length: 0.2,
-        max_contraction_velocity: 10.0,
-        activation_time_constant: 0.015,
-        deactivation_time_constant: 0.06,
-        activation_dynamics_smoothing: 0.1,
-        active_force_width_scale: 1.0,
-        passive_fiber_strain_at_one_norm_force: 0.6,
-        tendon_strain_at_one_norm_force: 0.049,
-    })
-    .unwrap();
+    // the reference harness's DeGroote muscle is OpenSim's default one
+    let degroote = DeGroote::new(DeGrooteParams::default()).unwrap();
     for scenario in ["isostep", "sine"] {
         let exc = move |t: f64| {
             if scenario == "isostep" {

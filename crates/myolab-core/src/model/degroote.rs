@@ -8,16 +8,17 @@
 //! f_V(v)  = d1·ln(d2·v + d3 + sqrt((d2·v + d3)² + 1)) + d4,   v = v_M/(v_max·l_opt)
 //! f_V⁻¹(f) = (sinh((f − d4)/d1) − d3)/d2
 //! f_T(l̃T) = c1·exp(kT(l̃T − c2)) − c3,  kT = ln((1 + c3)/c1)/(1 + ε_T0 − c2)
-//! states: a, F̃T;  l_T = l_Ts·l̃T(F̃T),  l_M = l_MT − l_T (pennation 0)
-//! balance: F̃T = a·f_L·f_V + f_PE  ⇒  ṽ_M = f_V⁻¹((F̃T − f_PE)/(a·f_L))
-//! dF̃T/dt = f_T'(l̃T)·(v_MT − ṽ_M·v_max·l_opt)/l_Ts
+//! states: a, F̃T;  l_T = l_Ts·l̃T(F̃T),  l_M cos φ = l_MT − l_T
+//! pennation (fixed width h = l_opt·sin φ_opt): l_M = √((l_MT − l_T)² + h²), cos φ = (l_MT − l_T)/l_M
+//! balance: F̃T = (a·f_L·f_V + f_PE)·cos φ  ⇒  ṽ_M = f_V⁻¹((F̃T/cos φ − f_PE)/(a·f_L))
+//! dF̃T/dt = f_T'(l̃T)·(v_MT − v_M/cos φ)/l_Ts,   v_M = ṽ_M·v_max·l_opt
 //! da/dt  = [(f + ½)/(τa(½ + 3a/2)) + (½ − f)(½ + 3a/2)/τd]·(e − a),  f = ½·tanh(b(e − a))
 //! ```
 //!
 //! The division by `a·f_L` is singular at zero activation; OpenSim has the same singularity
 //! (it bounds activation below by `minimum activation`); myolab refuses to evaluate it rather
-//! than return an infinite velocity (the caller's excitation keeps `a > 0`). Pennated
-//! DeGroote muscles are not implemented yet.
+//! than return an infinite velocity (the caller's excitation keeps `a > 0`). Fibre damping and
+//! the implicit tendon mode are not implemented.
 
 use crate::integrate::OdeSystem;
 use crate::ParamError;
@@ -97,6 +98,9 @@ pub struct DeGrooteParams {
     pub max_isometric_force: f64,
     pub optimal_fiber_length: f64,
     pub tendon_slack_length: f64,
+    /// Pennation angle at the optimal fibre length (rad).
+    #[serde(default)]
+    pub pennation_angle_at_optimal: f64,
     pub max_contraction_velocity: f64,
     pub activation_time_constant: f64,
     pub deactivation_time_constant: f64,
@@ -106,16 +110,39 @@ pub struct DeGrooteParams {
     pub tendon_strain_at_one_norm_force: f64,
 }
 
+impl Default for DeGrooteParams {
+    /// OpenSim 4.6's defaults (`Muscle` and `DeGrooteFregly2016Muscle::constructProperties`);
+    /// the reference harness uses them unchanged.
+    fn default() -> Self {
+        Self {
+            max_isometric_force: 1000.0,
+            optimal_fiber_length: 0.1,
+            tendon_slack_length: 0.2,
+            pennation_angle_at_optimal: 0.0,
+            max_contraction_velocity: 10.0,
+            activation_time_constant: 0.015,
+            deactivation_time_constant: 0.06,
+            activation_dynamics_smoothing: 0.1,
+            active_force_width_scale: 1.0,
+            passive_fiber_strain_at_one_norm_force: 0.6,
+            tendon_strain_at_one_norm_force: 0.049,
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeGroote {
     pub p: DeGrooteParams,
     kt: f64,
+    /// Fibre width `l_opt·sin φ_opt` (m).
+    width: f64,
 }
 
 /// Everything at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeGrooteState {
     pub fiber_length: f64,
+    pub pennation_angle: f64,
     pub norm_fiber_velocity: f64,
     pub tendon_force: f64,
     pub active_fiber_force: f64,
@@ -144,8 +171,16 @@ impl DeGroote {
             "tendon_strain_at_one_norm_force",
             p.tendon_strain_at_one_norm_force,
         )?;
+        if !(0.0..std::f64::consts::FRAC_PI_2).contains(&p.pennation_angle_at_optimal) {
+            return Err(ParamError::new(
+                "pennation_angle_at_optimal",
+                p.pennation_angle_at_optimal,
+                "must be in [0, π/2)",
+            ));
+        }
         Ok(Self {
             kt: tendon_stiffness(p.tendon_strain_at_one_norm_force),
+            width: p.optimal_fiber_length * p.pennation_angle_at_optimal.sin(),
             p,
         })
     }
@@ -159,7 +194,7 @@ impl DeGroote {
     pub fn state(&self, a: f64, ft: f64, mtu_length: f64, mtu_speed: f64) -> Option<DeGrooteState> {
         let p = &self.p;
         let lt = p.tendon_slack_length * tendon_length_at(ft, self.kt);
-        let lm = mtu_length - lt;
+        let (lm, cos_phi) = self.fiber_geometry(mtu_length - lt)?;
         let l = lm / p.optimal_fiber_length;
         let fl = active_force_length(l, p.active_force_width_scale);
         let fpe = passive_force_length(l, p.passive_fiber_strain_at_one_norm_force);
@@ -168,34 +203,51 @@ impl DeGroote {
         if !(cap > 0.0) {
             return None;
         }
-        let fv = (ft - fpe) / cap;
+        let fv = (ft / cos_phi - fpe) / cap;
         let v = force_velocity_inverse(fv);
         let vm = v * p.max_contraction_velocity * p.optimal_fiber_length;
         let lt_norm = lt / p.tendon_slack_length;
         let dft_dl = C1 * self.kt * (self.kt * (lt_norm - C2)).exp();
         Some(DeGrooteState {
             fiber_length: lm,
+            pennation_angle: cos_phi.acos(),
             norm_fiber_velocity: v,
             tendon_force: ft * p.max_isometric_force,
-            active_fiber_force: cap * fv * p.max_isometric_force, // = F̃T − f_PE by the balance
+            active_fiber_force: cap * fv * p.max_isometric_force, // = F̃T/cos φ − f_PE by the balance
             passive_fiber_force: fpe * p.max_isometric_force,
-            norm_tendon_force_derivative: dft_dl * (mtu_speed - vm) / p.tendon_slack_length,
+            norm_tendon_force_derivative: dft_dl * (mtu_speed - vm / cos_phi)
+                / p.tendon_slack_length,
         })
     }
 
+    /// Fibre length and cos φ from the fibre length along the tendon (OpenSim's
+    /// `calcMuscleLengthInfo`); `None` when the fibre has no length along the tendon.
+    fn fiber_geometry(&self, along_tendon: f64) -> Option<(f64, f64)> {
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // also catches NaN
+        if !(along_tendon > 0.0) {
+            return None;
+        }
+        let lm = along_tendon.hypot(self.width);
+        Some((lm, along_tendon / lm))
+    }
+
     /// OpenSim's initial equilibrium: the tendon force balanced with the tendon length held
-    /// momentarily constant, so that the fibre moves with the muscle-tendon unit
-    /// (`ṽ_M = v_MT/(v_max·l_opt)`, pennation 0). Bisection on `F̃T ∈ (0, 5)`.
+    /// momentarily constant, so that the fibre moves with the muscle-tendon unit along the
+    /// tendon (`v_M = v_MT·cos φ`). Bisection on `F̃T ∈ (0, 5)`.
     pub fn equilibrium_tendon_force(&self, a: f64, mtu_length: f64, mtu_speed: f64) -> Option<f64> {
-        let target = force_velocity(
-            mtu_speed / (self.p.max_contraction_velocity * self.p.optimal_fiber_length),
-        );
-        // g(ft) = a·f_L·f_V(0) + f_PE − ft, at the fibre length that ft implies; decreasing in ft
+        let p = &self.p;
+        let v_scale = p.max_contraction_velocity * p.optimal_fiber_length;
+        // g(ft) = (a·f_L·f_V + f_PE)·cos φ − ft at the fibre length that ft implies; decreasing
         let g = |ft: f64| {
-            let lt = self.p.tendon_slack_length * tendon_length_at(ft, self.kt);
-            let l = (mtu_length - lt) / self.p.optimal_fiber_length;
-            a * active_force_length(l, self.p.active_force_width_scale) * target
-                + passive_force_length(l, self.p.passive_fiber_strain_at_one_norm_force)
+            let lt = p.tendon_slack_length * tendon_length_at(ft, self.kt);
+            let Some((lm, cos_phi)) = self.fiber_geometry(mtu_length - lt) else {
+                return -ft;
+            };
+            let l = lm / p.optimal_fiber_length;
+            (a * active_force_length(l, p.active_force_width_scale)
+                * force_velocity(mtu_speed * cos_phi / v_scale)
+                + passive_force_length(l, p.passive_fiber_strain_at_one_norm_force))
+                * cos_phi
                 - ft
         };
         super::bisect(1e-12, 5.0, g)
