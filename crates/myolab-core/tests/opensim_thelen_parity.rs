@@ -5,8 +5,8 @@
 //! adaptive run to 6e-6 N, the sine reference to 2.5e-4 N (shared/reference/README.md), and
 //! myolab integrates with Dormand-Prince at rtol 1e-11. Both runs start from OpenSim's
 //! initial state; for the still isostep case myolab's own static equilibrium is also
-//! checked against it. The sine case starts moving, where OpenSim initialises by a
-//! velocity-sharing heuristic that myolab does not reproduce.
+//! checked against it. The sine cases start moving; OpenSim's velocity-sharing initialisation,
+//! reproduced step by step, gives its initial fibre length to 1e-12 m.
 
 use myolab_core::model::thelen::*;
 
@@ -53,6 +53,7 @@ fn properties_are_those_of_the_reference_osim_file() {
 fn check(
     file: &str,
     pennation: f64,
+    speed0: f64,
     excitation: impl Fn(f64) -> f64 + Copy,
     length: impl Fn(f64) -> f64 + Copy,
 ) {
@@ -89,6 +90,19 @@ fn check(
             );
         }
     }
+    // OpenSim's initialisation, reproduced: the same initial fibre length
+    let lm0 = m
+        .opensim_initial_fiber_length(rows[0][a], length(0.0), speed0)
+        .unwrap();
+    assert!(
+        (lm0 - rows[0][lm]).abs() < 1e-12,
+        "{file}: initial fibre length {lm0} vs OpenSim {}",
+        rows[0][lm]
+    );
+    eprintln!(
+        "{file}: initial fibre length differs from OpenSim's by {:e} m",
+        lm0 - rows[0][lm]
+    );
     // the trajectory from OpenSim's initial state
     let mut ode = ThelenOde {
         muscle: &m,
@@ -119,6 +133,7 @@ fn isostep_matches_opensim_and_starts_from_the_same_equilibrium() {
     check(
         "opensim_thelen_isostep.csv",
         0.0,
+        0.0,
         isostep_excitation,
         |_| 0.3,
     );
@@ -130,6 +145,7 @@ fn sine_matches_opensim() {
     check(
         "opensim_thelen_sine.csv",
         0.0,
+        0.04 * PI,
         |_| 0.5,
         |t| 0.30 + 0.02 * (2.0 * PI * t).sin(),
     );
@@ -141,6 +157,7 @@ fn pennated_sine_matches_opensim() {
     check(
         "opensim_thelen_sine_pennated.csv",
         0.2,
+        0.04 * PI,
         |_| 0.5,
         |t| 0.30 + 0.02 * (2.0 * PI * t).sin(),
     );

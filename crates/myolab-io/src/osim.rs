@@ -376,6 +376,7 @@ pub fn parse_thelen(path: &Path, text: &str, name: Option<&str>) -> Result<OsimT
         deactivation_time_constant: e
             .num("deactivation_time_constant", d.deactivation_time_constant)?,
         minimum_activation: e.num("minimum_activation", d.minimum_activation)?,
+        maximum_pennation_angle: e.num("maximum_pennation_angle", d.maximum_pennation_angle)?,
         FmaxTendonStrain: e.num("FmaxTendonStrain", d.FmaxTendonStrain)?,
         FmaxMuscleStrain: e.num("FmaxMuscleStrain", d.FmaxMuscleStrain)?,
         KshapeActive: e.num("KshapeActive", d.KshapeActive)?,
