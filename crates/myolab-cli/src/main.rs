@@ -5,6 +5,7 @@ mod demo;
 mod experiment;
 mod locate;
 mod models_cmd;
+mod osim_cmd;
 mod perreault_cmd;
 mod plan;
 mod plot;
@@ -121,6 +122,9 @@ enum Command {
         #[command(subcommand)]
         study: StudyKind,
     },
+    /// Simulate a muscle of an OpenSim .osim model (Thelen2003, Millard2012, DeGroote2016)
+    /// under a prescribed muscle-tendon length and excitation.
+    Osim(osim_cmd::OsimArgs),
     /// Run both seed models under the papers' protocols and write traces and figures.
     Demo {
         #[arg(long, default_value = "out/demo")]
@@ -181,6 +185,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         } => simulate_cmd(&experiment, &out, plot.as_deref(), json),
         Command::Models { json } => models_cmd::print(json),
         Command::Demo { out, json } => demo::run(&out, json),
+        Command::Osim(args) => osim_cmd::osim_cmd(&args),
         Command::Study {
             study:
                 StudyKind::Bluemel {

@@ -4,11 +4,12 @@ use thiserror::Error;
 /// Errors of readers and writers. Every variant names the file.
 #[derive(Debug, Error)]
 pub enum IoError {
-    #[error("{path}: {source}")]
+    /// The operating system's error is part of the message (not a `source`), so that
+    /// error chains (`anyhow`'s `{:#}`) print it once.
+    #[error("{path}: {cause}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("{path}:{line}: column {column} (`{name}`): {reason}: `{value}`")]
     Value {
@@ -33,7 +34,7 @@ impl IoError {
     pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
         IoError::Io {
             path: path.to_path_buf(),
-            source,
+            cause: source,
         }
     }
 }

@@ -120,3 +120,142 @@ mod tests {
         assert!(FixedWidthPennation::new(0.1, 0.2, 1.6).is_err());
     }
 }
+
+/// One muscle-tendon unit of OpenSim's kind, driven by an excitation `u(t)` under prescribed
+/// muscle-tendon kinematics `(L(t), v(t))` (m, m/s): two states, `[activation, x]`, where
+/// `x` is the fibre length (Thelen, Millard) or the normalised tendon force (DeGroote).
+pub trait OpenSimMuscle {
+    /// OpenSim's class name.
+    fn class(&self) -> &'static str;
+    /// Name of the second state (OpenSim's state variable name).
+    fn second_state(&self) -> &'static str;
+    /// The state OpenSim's `equilibrateMuscles` starts from, at activation `a0`.
+    fn initial_state(&self, a0: f64, l: f64, v: f64) -> Option<[f64; 2]>;
+    /// State derivatives (NaN where the balance is singular).
+    fn derivative(&self, y: &[f64; 2], u: f64, l: f64, v: f64) -> [f64; 2];
+    /// What OpenSim reports at a state.
+    fn outputs(&self, y: &[f64; 2], l: f64, v: f64) -> Option<MuscleOutputs>;
+}
+
+/// The outputs common to OpenSim's muscles (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MuscleOutputs {
+    pub activation: f64,
+    pub fiber_length: f64,
+    pub fiber_velocity: f64,
+    pub pennation_angle: f64,
+    pub tendon_force: f64,
+}
+
+/// An [`OpenSimMuscle`] under excitation `u(t)` and kinematics `(L, v)(t)`, as an ODE.
+pub struct OpenSimOde<'a, M: OpenSimMuscle + ?Sized, U: Fn(f64) -> f64, K: Fn(f64) -> (f64, f64)> {
+    pub muscle: &'a M,
+    pub excitation: U,
+    pub kinematics: K,
+}
+
+impl<M: OpenSimMuscle + ?Sized, U: Fn(f64) -> f64, K: Fn(f64) -> (f64, f64)>
+    crate::integrate::OdeSystem<2> for OpenSimOde<'_, M, U, K>
+{
+    fn rhs(&mut self, t: f64, y: &[f64; 2]) -> [f64; 2] {
+        let (l, v) = (self.kinematics)(t);
+        self.muscle.derivative(y, (self.excitation)(t), l, v)
+    }
+}
+
+impl OpenSimMuscle for super::thelen::Thelen {
+    fn class(&self) -> &'static str {
+        "Thelen2003Muscle"
+    }
+    fn second_state(&self) -> &'static str {
+        "fiber_length"
+    }
+    fn initial_state(&self, a0: f64, l: f64, v: f64) -> Option<[f64; 2]> {
+        Some([a0, self.opensim_initial_fiber_length(a0, l, v)?])
+    }
+    fn derivative(&self, y: &[f64; 2], u: f64, l: f64, _v: f64) -> [f64; 2] {
+        [
+            super::thelen::activation_derivative(y[0], u, &self.p),
+            self.state(y[0], y[1], l)
+                .map_or(f64::NAN, |s| s.fiber_velocity),
+        ]
+    }
+    fn outputs(&self, y: &[f64; 2], l: f64, _v: f64) -> Option<MuscleOutputs> {
+        let s = self.state(y[0], y[1], l)?;
+        Some(MuscleOutputs {
+            activation: y[0],
+            fiber_length: s.fiber_length,
+            fiber_velocity: s.fiber_velocity,
+            pennation_angle: s.pennation_angle,
+            tendon_force: s.tendon_force,
+        })
+    }
+}
+
+impl OpenSimMuscle for super::millard::Millard {
+    fn class(&self) -> &'static str {
+        "Millard2012EquilibriumMuscle"
+    }
+    fn second_state(&self) -> &'static str {
+        "fiber_length"
+    }
+    /// OpenSim's `computeFiberEquilibrium` without velocity: the static equilibrium.
+    fn initial_state(&self, a0: f64, l: f64, _v: f64) -> Option<[f64; 2]> {
+        Some([a0, self.static_equilibrium(a0, l)?])
+    }
+    fn derivative(&self, y: &[f64; 2], u: f64, l: f64, _v: f64) -> [f64; 2] {
+        [
+            self.activation_derivative(y[0], u),
+            self.state(y[0], y[1], l)
+                .map_or(f64::NAN, |s| s.fiber_velocity),
+        ]
+    }
+    fn outputs(&self, y: &[f64; 2], l: f64, _v: f64) -> Option<MuscleOutputs> {
+        let s = self.state(y[0], y[1], l)?;
+        Some(MuscleOutputs {
+            activation: y[0],
+            fiber_length: s.fiber_length,
+            fiber_velocity: s.fiber_velocity,
+            pennation_angle: s.pennation_angle,
+            tendon_force: s.tendon_force,
+        })
+    }
+}
+
+impl OpenSimMuscle for super::degroote::DeGroote {
+    fn class(&self) -> &'static str {
+        "DeGrooteFregly2016Muscle"
+    }
+    fn second_state(&self) -> &'static str {
+        "normalized_tendon_force"
+    }
+    fn initial_state(&self, a0: f64, l: f64, v: f64) -> Option<[f64; 2]> {
+        Some([a0, self.equilibrium_tendon_force(a0, l, v)?])
+    }
+    fn derivative(&self, y: &[f64; 2], u: f64, l: f64, v: f64) -> [f64; 2] {
+        let p = &self.p;
+        [
+            super::degroote::activation_derivative(
+                y[0],
+                u,
+                p.activation_time_constant,
+                p.deactivation_time_constant,
+                p.activation_dynamics_smoothing,
+            ),
+            self.state(y[0], y[1], l, v)
+                .map_or(f64::NAN, |s| s.norm_tendon_force_derivative),
+        ]
+    }
+    fn outputs(&self, y: &[f64; 2], l: f64, v: f64) -> Option<MuscleOutputs> {
+        let s = self.state(y[0], y[1], l, v)?;
+        Some(MuscleOutputs {
+            activation: y[0],
+            fiber_length: s.fiber_length,
+            fiber_velocity: s.norm_fiber_velocity
+                * self.p.max_contraction_velocity
+                * self.p.optimal_fiber_length,
+            pennation_angle: s.pennation_angle,
+            tendon_force: s.tendon_force,
+        })
+    }
+}
