@@ -1,7 +1,7 @@
 """Time OpenSim 4.6 and MuJoCo 4.0.1 on the reference harness (shared/reference/README.md):
 one muscle on a prescribed slider, 1 s simulated, output every 1 ms. Writes JSON.
 
-OpenSim: Thelen2003Muscle and DeGrooteFregly2016Muscle, Runge-Kutta-Merson at several
+OpenSim: Thelen2003Muscle, Millard2012EquilibriumMuscle and DeGrooteFregly2016Muscle, Runge-Kutta-Merson at several
 accuracies; each run's error is the max |tendon force − reference| over the 1 ms samples (the
 references were integrated at a fixed 1e-5 s step). MuJoCo: the muscle actuator on a slide
 joint, mj_step at 1 ms, position and control overwritten before every step.
@@ -47,6 +47,10 @@ def build(kind, scenario):
     model.addJoint(joint)
     if kind == "thelen":
         m = osim.Thelen2003Muscle("muscle", 1000.0, 0.1, 0.2, 0.0)
+        m.set_activation_time_constant(0.015)
+        m.set_deactivation_time_constant(0.06)
+    elif kind == "millard":
+        m = osim.Millard2012EquilibriumMuscle("muscle", 1000.0, 0.1, 0.2, 0.0)
         m.set_activation_time_constant(0.015)
         m.set_deactivation_time_constant(0.06)
     else:
@@ -202,7 +206,7 @@ def run_mujoco(scenario):
 
 
 results = {"opensim": {}, "mujoco": {}, "versions": {"opensim": osim.__version__, "mujoco": mujoco.__version__}}
-for kind in ["thelen", "degroote"]:
+for kind in ["thelen", "millard", "degroote"]:
     for scenario in ["isostep", "sine"]:
         for acc in [1e-4, 1e-6, 1e-8]:  # the fixed 1e-5 s reference is far tighter
             r = run_opensim(kind, scenario, acc)

@@ -5,7 +5,7 @@
 //! slider), started where OpenSim's `equilibrateMuscles` starts it.
 
 use anyhow::{bail, Context, Result};
-use myolab_core::integrate::{DormandPrince, Integrator};
+use myolab_core::integrate::DormandPrince;
 use myolab_core::model::degroote::DeGroote;
 use myolab_core::model::millard::Millard;
 use myolab_core::model::opensim_common::{OpenSimMuscle, OpenSimOde};
@@ -163,18 +163,18 @@ pub fn osim_cmd(a: &OsimArgs) -> Result<()> {
         excitation: exc,
         kinematics: kin,
     };
-    let mut dp = DormandPrince::new(1e-10, 1e-12, 1e-3)?;
+    // dense output: the error control picks the steps, the samples come from the method's
+    // continuous extension
+    let mut dp = DormandPrince::new(1e-10, 1e-12, 1e-2)?;
     let n = (a.duration * a.rate).round() as usize;
+    let times: Vec<f64> = (0..=n).map(|k| k as f64 / a.rate).collect();
+    let mut states = Vec::with_capacity(n + 1);
+    dp.sample(&mut ode, 0.0, y0, &times, |_, _, y| states.push(*y))
+        .with_context(|| format!("integrating {}", read.name()))?;
     let mut rows = Vec::with_capacity(n + 1);
-    let mut y = y0;
-    for k in 0..=n {
-        let t = k as f64 / a.rate;
-        if k > 0 {
-            dp.advance(&mut ode, (k - 1) as f64 / a.rate, t, &mut y)
-                .with_context(|| format!("integration failed before t = {t} s"))?;
-        }
+    for (&t, y) in times.iter().zip(&states) {
         let (l, v) = kin(t);
-        let Some(o) = muscle.outputs(&y, l, v) else {
+        let Some(o) = muscle.outputs(y, l, v) else {
             bail!(
                 "the muscle's force balance is singular at t = {t} s (activation {}, state {})",
                 y[0],
@@ -227,7 +227,7 @@ pub fn osim_cmd(a: &OsimArgs) -> Result<()> {
         "samples": rows.len(),
         "peak_tendon_force_N": peak,
         "peak_time_s": at,
-        "integrator": "Dormand-Prince 5(4), rtol 1e-10, atol 1e-12",
+        "integrator": "Dormand-Prince 5(4) with dense output, rtol 1e-10, atol 1e-12",
         "out": a.out.display().to_string(),
     });
     if a.json {

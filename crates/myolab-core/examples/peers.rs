@@ -1,13 +1,19 @@
 //! myolab's side of `bench/peers/run.sh`: the reference harness's simulations (one muscle
-//! on a prescribed slider, 1 s, output every 1 ms) with myolab's Thelen2003 and DeGroote
-//! muscles (Dormand-Prince at several tolerances, and RK4 at a fixed 1 ms step) and MuJoCo's
-//! muscle (Euler at 1 ms). Each run's error is the max |tendon force − OpenSim reference|
-//! over the 1 ms samples. Usage: peers REFERENCE_DIR OUT.json
+//! on a prescribed slider, 1 s, output every 1 ms) with myolab's Thelen2003, Millard2012 and
+//! DeGroote muscles, each from its own OpenSim initial state, with
+//! - RK4 at a fixed 1 ms step (one step per output sample),
+//! - Dormand-Prince with dense output at several tolerances (steps chosen by the error
+//!   control, the 1 ms samples read from the continuous extension),
+//!
+//! and MuJoCo's muscle (Euler at 1 ms). Each run's error is the max |tendon force − OpenSim
+//! reference| over the 1 ms samples. Usage: peers REFERENCE_DIR OUT.json
 
-use myolab_core::integrate::{DormandPrince, Integrator, OdeSystem, Rk4};
-use myolab_core::model::degroote::{DeGroote, DeGrooteOde, DeGrooteParams};
+use myolab_core::integrate::{DormandPrince, Integrator, Rk4};
+use myolab_core::model::degroote::{DeGroote, DeGrooteParams};
+use myolab_core::model::millard::{Millard, MillardParams};
 use myolab_core::model::mujoco::{euler_rollout, MujocoMuscle};
-use myolab_core::model::thelen::{Thelen, ThelenOde, ThelenParams};
+use myolab_core::model::opensim_common::{OpenSimMuscle, OpenSimOde};
+use myolab_core::model::thelen::{Thelen, ThelenParams};
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -28,25 +34,15 @@ fn isostep(t: f64) -> f64 {
     0.05
 }
 
-fn reference(dir: &str, file: &str) -> (Vec<f64>, [f64; 2], [f64; 2]) {
+/// The reference's tendon force at its 1 ms samples.
+fn reference_force(dir: &str, file: &str) -> Vec<f64> {
     let text = std::fs::read_to_string(format!("{dir}/{file}")).expect("reference CSV");
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    let f = rows.iter().map(|r| r[col("tendon_force")]).collect();
-    let th = [rows[0][col("activation")], rows[0][col("fiber_length")]];
-    let dg = if head.contains(&"state:normalized_tendon_force") {
-        [
-            rows[0][col("activation")],
-            rows[0][col("state:normalized_tendon_force")],
-        ]
-    } else {
-        [0.0; 2]
-    };
-    (f, th, dg)
+    let c = head.iter().position(|h| *h == "tendon_force").unwrap();
+    lines
+        .map(|l| l.split(',').nth(c).unwrap().parse().unwrap())
+        .collect()
 }
 
 /// Median wall time of 5 runs (after one warm-up) and the result of the last.
@@ -62,24 +58,6 @@ fn timed<T>(mut f: impl FnMut() -> T) -> (f64, T) {
     (t[2], last)
 }
 
-/// Integrate 1 s with output every 1 ms; the tendon force at each sample.
-fn run<const N: usize, S: OdeSystem<N>, I: Integrator<N>>(
-    ode: &mut S,
-    integ: &mut I,
-    y0: [f64; N],
-    force: impl Fn(f64, &[f64; N]) -> f64,
-) -> Vec<f64> {
-    let mut y = y0;
-    let mut out = vec![force(0.0, &y)];
-    for k in 1..=1000 {
-        integ
-            .advance(ode, (k - 1) as f64 * 1e-3, k as f64 * 1e-3, &mut y)
-            .unwrap();
-        out.push(force(k as f64 * 1e-3, &y));
-    }
-    out
-}
-
 fn err(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
@@ -87,36 +65,56 @@ fn err(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Dormand-Prince at three tolerances and RK4 at 1 ms on one muscle and scenario: a JSON row
-/// each with the time per simulated second and the force error against the reference.
-fn time_integrators<S: OdeSystem<2>>(
-    muscle: &str,
+/// The integrator configurations on one muscle and scenario: a JSON row each with the time
+/// per simulated second, the steps taken and the force error against the reference.
+fn time_integrators(
+    name: &str,
     scenario: &str,
-    ode: impl Fn() -> S,
-    y0: [f64; 2],
-    force: impl Fn(f64, &[f64; 2]) -> f64 + Copy,
+    muscle: &dyn OpenSimMuscle,
+    excitation: impl Fn(f64) -> f64 + Copy,
+    kinematics: impl Fn(f64) -> (f64, f64) + Copy,
     fref: &[f64],
 ) -> Vec<String> {
-    let row = |integrator: String, secs: f64, f: Vec<f64>| {
+    let (l0, v0) = kinematics(0.0);
+    let y0 = muscle
+        .initial_state(excitation(0.0), l0, v0)
+        .expect("initial state");
+    let force = |t: f64, y: &[f64; 2]| muscle.tendon_force(y, kinematics(t).0);
+    let ode = || OpenSimOde {
+        muscle,
+        excitation,
+        kinematics,
+    };
+    let times: Vec<f64> = (0..=1000).map(|k| k as f64 * 1e-3).collect();
+    let row = |integrator: &str, secs: f64, steps: u64, f: &[f64]| {
         format!(
-            r#"{{"muscle":"{muscle}","scenario":"{scenario}","integrator":"{integrator}","seconds_per_sim_s":{secs},"max_force_error_n":{}}}"#,
-            err(&f, fref)
+            r#"{{"muscle":"{name}","scenario":"{scenario}","integrator":"{integrator}","seconds_per_sim_s":{secs},"steps":{steps},"max_force_error_n":{}}}"#,
+            err(f, fref)
         )
     };
     let mut rows = Vec::new();
-    for rtol in [1e-4, 1e-6, 1e-8] {
-        let (secs, f) = timed(|| {
-            run(
-                &mut ode(),
-                &mut DormandPrince::new(rtol, rtol * 1e-2, 1e-3).unwrap(),
-                y0,
-                force,
-            )
+    let (secs, f) = timed(|| {
+        let mut rk = Rk4::new(1e-3).unwrap();
+        let mut y = y0;
+        let mut f = vec![force(0.0, &y)];
+        for k in 1..times.len() {
+            rk.advance(&mut ode(), times[k - 1], times[k], &mut y)
+                .unwrap();
+            f.push(force(times[k], &y));
+        }
+        f
+    });
+    rows.push(row("rk4 1 ms", secs, 1000, &f));
+    for rtol in [1e-3, 1e-4, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 1e-8] {
+        let (secs, (f, steps)) = timed(|| {
+            let mut dp = DormandPrince::new(rtol, rtol * 1e-2, 1.0).unwrap();
+            let mut f = Vec::with_capacity(times.len());
+            dp.sample(&mut ode(), 0.0, y0, &times, |_, t, y| f.push(force(t, y)))
+                .unwrap();
+            (f, <DormandPrince as Integrator<2>>::stats(&dp).steps)
         });
-        rows.push(row(format!("dopri rtol {rtol:e}"), secs, f));
+        rows.push(row(&format!("dopri dense rtol {rtol:e}"), secs, steps, &f));
     }
-    let (secs, f) = timed(|| run(&mut ode(), &mut Rk4::new(1e-3).unwrap(), y0, force));
-    rows.push(row("rk4 1 ms".into(), secs, f));
     rows
 }
 
@@ -124,9 +122,21 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let (dir, out) = (&args[1], &args[2]);
     let mut rows = Vec::new();
+    // the reference harness's muscles (opensim_params.json): OpenSim's defaults but for the
+    // time constants of Thelen and Millard
     let thelen = Thelen::new(ThelenParams::default()).unwrap();
-    // the reference harness's DeGroote muscle is OpenSim's default one
+    let millard = Millard::new(MillardParams {
+        activation_time_constant: 0.015,
+        deactivation_time_constant: 0.06,
+        ..MillardParams::default()
+    })
+    .unwrap();
     let degroote = DeGroote::new(DeGrooteParams::default()).unwrap();
+    let muscles: [(&str, &dyn OpenSimMuscle); 3] = [
+        ("thelen", &thelen),
+        ("millard", &millard),
+        ("degroote", &degroote),
+    ];
     for scenario in ["isostep", "sine"] {
         let exc = move |t: f64| {
             if scenario == "isostep" {
@@ -135,41 +145,20 @@ fn main() {
                 0.5
             }
         };
-        let len = move |t: f64| {
-            if scenario == "isostep" {
-                0.3
-            } else {
-                0.30 + 0.02 * (2.0 * PI * t).sin()
-            }
-        };
         let kin = move |t: f64| {
             if scenario == "isostep" {
                 (0.3, 0.0)
             } else {
-                (len(t), 0.04 * PI * (2.0 * PI * t).cos())
+                (
+                    0.30 + 0.02 * (2.0 * PI * t).sin(),
+                    0.04 * PI * (2.0 * PI * t).cos(),
+                )
             }
         };
-        // Thelen
-        let (fref, y0, _) = reference(dir, &format!("opensim_thelen_{scenario}.csv"));
-        let fth = |t: f64, y: &[f64; 2]| thelen.state(y[0], y[1], len(t)).unwrap().tendon_force;
-        let ode = || ThelenOde {
-            muscle: &thelen,
-            excitation: exc,
-            length: len,
-        };
-        rows.extend(time_integrators("thelen", scenario, ode, y0, fth, &fref));
-        // DeGroote
-        let (fref, _, y0) = reference(dir, &format!("opensim_degroote_{scenario}.csv"));
-        let fdg = |t: f64, y: &[f64; 2]| {
-            let (l, v) = kin(t);
-            degroote.state(y[0], y[1], l, v).unwrap().tendon_force
-        };
-        let ode = || DeGrooteOde {
-            muscle: &degroote,
-            excitation: exc,
-            kinematics: kin,
-        };
-        rows.extend(time_integrators("degroote", scenario, ode, y0, fdg, &fref));
+        for (name, muscle) in muscles {
+            let fref = reference_force(dir, &format!("opensim_{name}_{scenario}.csv"));
+            rows.extend(time_integrators(name, scenario, muscle, exc, kin, &fref));
+        }
         // MuJoCo's muscle, rigid tendon, Euler at 1 ms
         let mj = MujocoMuscle::new(
             [0.75, 1.05, 1000.0, 200.0, 0.5, 1.6, 10.0, 1.3, 1.2],
@@ -178,7 +167,7 @@ fn main() {
         )
         .unwrap();
         let (secs, _) = timed(|| euler_rollout(&mj, &[0.015, 0.06, 0.0], 1e-3, 1000, kin, exc));
-        rows.push(format!(r#"{{"muscle":"mujoco","scenario":"{scenario}","integrator":"euler 1 ms","seconds_per_sim_s":{secs},"max_force_error_n":null}}"#));
+        rows.push(format!(r#"{{"muscle":"mujoco","scenario":"{scenario}","integrator":"euler 1 ms","seconds_per_sim_s":{secs},"steps":1000,"max_force_error_n":null}}"#));
     }
     let json = format!("[\n{}\n]\n", rows.join(",\n"));
     let tmp = format!("{out}.tmp");

@@ -88,6 +88,45 @@ pub struct SegmentedBezier {
     segments: Vec<Segment>,
     dydx0: f64,
     dydx1: f64,
+    /// x(u) and dx/du of each segment at u = i/(TABLE − 1): a bracketed first guess for the
+    /// solve (inverse cubic Hermite interpolation, within about 1e-7 of the root, so that
+    /// Newton's method needs one or two steps).
+    /// Entries: x, 1/x'(u), and 1/(x_{i+1} − x_i) (reciprocals kept, so the guess divides
+    /// nothing).
+    tables: Vec<[(f64, f64, f64); TABLE]>,
+    /// The same polynomials in the power basis (Horner evaluation; OpenSim also evaluates
+    /// the expanded form): x(u) = Σ cx_j u^j, y(u) = Σ cy_j u^j.
+    power: Vec<([f64; 6], [f64; 6])>,
+}
+
+/// Points of each segment's x(u) table.
+const TABLE: usize = 33;
+
+/// Bernstein control values of a quintic to power-basis coefficients:
+/// `c_j = C(5, j)·Σ_{i≤j} (−1)^{j−i} C(j, i) p_i`.
+fn to_power(p: &[f64; 6]) -> [f64; 6] {
+    const BINOM: [[f64; 6]; 6] = [
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 2.0, 1.0, 0.0, 0.0, 0.0],
+        [1.0, 3.0, 3.0, 1.0, 0.0, 0.0],
+        [1.0, 4.0, 6.0, 4.0, 1.0, 0.0],
+        [1.0, 5.0, 10.0, 10.0, 5.0, 1.0],
+    ];
+    std::array::from_fn(|j| {
+        let s: f64 = (0..=j)
+            .map(|i| if (j - i) % 2 == 0 { 1.0 } else { -1.0 } * BINOM[j][i] * p[i])
+            .sum();
+        BINOM[5][j] * s
+    })
+}
+
+/// Value and derivative of a power-basis quintic at `u` (Horner).
+#[inline]
+fn horner(c: &[f64; 6], u: f64) -> (f64, f64) {
+    let v = ((((c[5] * u + c[4]) * u + c[3]) * u + c[2]) * u + c[1]) * u + c[0];
+    let d = (((5.0 * c[5] * u + 4.0 * c[4]) * u + 3.0 * c[3]) * u + 2.0 * c[2]) * u + c[1];
+    (v, d)
 }
 
 impl SegmentedBezier {
@@ -113,10 +152,31 @@ impl SegmentedBezier {
                 ));
             }
         }
+        let tables = segments
+            .iter()
+            .map(|(x, _)| {
+                let at = |i: usize| {
+                    let u = i as f64 / (TABLE - 1) as f64;
+                    (bernstein(x, u), bernstein_du(x, u))
+                };
+                std::array::from_fn(|i| {
+                    let (xi, di) = at(i);
+                    let next = if i + 1 < TABLE { at(i + 1).0 } else { xi };
+                    let inv = |v: f64| if v > 0.0 { 1.0 / v } else { 0.0 };
+                    (xi, inv(di), inv(next - xi))
+                })
+            })
+            .collect();
+        let power = segments
+            .iter()
+            .map(|(x, y)| (to_power(x), to_power(y)))
+            .collect();
         Ok(Self {
             segments,
             dydx0,
             dydx1,
+            tables,
+            power,
         })
     }
 
@@ -149,22 +209,37 @@ impl SegmentedBezier {
             .iter()
             .position(|(sx, _)| x >= sx[0] && x < sx[5])
             .unwrap_or(self.segments.len() - 1);
-        let px = &self.segments[k].0;
+        let cx = &self.power[k].0;
         let tol = 100.0 * f64::EPSILON;
-        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-        let mut u = ((x - px[0]) / (px[5] - px[0])).clamp(0.0, 1.0);
+        // first guess: inverse cubic Hermite interpolation of u(x) in the segment's table
+        // (du/dx = 1/x'(u) at the nodes), which also brackets u
+        let tab = &self.tables[k];
+        let i = tab[1..TABLE - 1].partition_point(|&(xi, _, _)| xi <= x);
+        let step = 1.0 / (TABLE - 1) as f64;
+        let (mut lo, mut hi) = (i as f64 * step, (i + 1) as f64 * step);
+        let ((x0, r0, rspan), (x1, r1, _)) = (tab[i], tab[i + 1]);
+        let mut u = if rspan > 0.0 && r0 > 0.0 && r1 > 0.0 {
+            let t = (x - x0) * rspan;
+            let (t2, t3) = (t * t, t * t * t);
+            let h10 = t3 - 2.0 * t2 + t;
+            let h01 = -2.0 * t3 + 3.0 * t2;
+            let h11 = t3 - t2;
+            (lo + h01 * step + (x1 - x0) * (h10 * r0 + h11 * r1)).clamp(lo, hi)
+        } else {
+            lo
+        };
         for _ in 0..100 {
-            let f = bernstein(px, u) - x;
+            let (xu, df) = horner(cx, u);
+            let f = xu - x;
             if f.abs() <= tol {
                 break;
             }
-            // x(u) increases: keep a bracket so a flat spot cannot throw Newton out
+            // x(u) increases: keep the bracket so a flat spot cannot throw Newton out
             if f > 0.0 {
                 hi = u;
             } else {
                 lo = u;
             }
-            let df = bernstein_du(px, u);
             let newton = u - f / df;
             u = if df > 0.0 && newton > lo && newton < hi {
                 newton
@@ -190,13 +265,76 @@ impl SegmentedBezier {
             return super::Eval::new(y1 + self.dydx1 * (x - x1), self.dydx1);
         }
         let (k, u) = self.locate(x);
-        let (px, py) = &self.segments[k];
-        super::Eval::new(bernstein(py, u), bernstein_du(py, u) / bernstein_du(px, u))
+        let (cx, cy) = &self.power[k];
+        let (y, dy) = horner(cy, u);
+        super::Eval::new(y, dy / horner(cx, u).1)
     }
 
-    /// Value at `x`.
+    /// The `x` at which `α·y(x) + β·x = c`, for `α >= 0`, `β > 0` (the left side then
+    /// increases strictly wherever `y` does not decrease, so the root is unique). Solved in
+    /// the Bézier parameter of the segment that holds the root, where both terms are
+    /// polynomials, so no inner solve for `u(x)` is needed; on the linear extensions in
+    /// closed form.
+    pub fn solve_affine(&self, alpha: f64, beta: f64, c: f64) -> f64 {
+        let n = self.segments.len();
+        let g_at = |k: usize, end: usize| {
+            let (x, y) = &self.segments[k];
+            alpha * y[end] + beta * x[end] - c
+        };
+        let (x0, y0) = (self.segments[0].0[0], self.segments[0].1[0]);
+        if g_at(0, 0) >= 0.0 {
+            // α(y0 + d0(x − x0)) + βx = c
+            return (c - alpha * (y0 - self.dydx0 * x0)) / (alpha * self.dydx0 + beta);
+        }
+        let (x1, y1) = (self.segments[n - 1].0[5], self.segments[n - 1].1[5]);
+        if g_at(n - 1, 5) <= 0.0 {
+            return (c - alpha * (y1 - self.dydx1 * x1)) / (alpha * self.dydx1 + beta);
+        }
+        let k = (0..n).find(|&k| g_at(k, 5) >= 0.0).unwrap_or(n - 1);
+        let (cx, cy) = &self.power[k];
+        let (g0, g1) = (g_at(k, 0), g_at(k, 5));
+        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+        let mut u = if g1 > g0 {
+            (-g0 / (g1 - g0)).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        for _ in 0..100 {
+            let (xu, dx) = horner(cx, u);
+            let (yu, dy) = horner(cy, u);
+            let g = alpha * yu + beta * xu - c;
+            if g > 0.0 {
+                hi = u;
+            } else {
+                lo = u;
+            }
+            let dg = alpha * dy + beta * dx;
+            let newton = u - g / dg;
+            let next = if dg > 0.0 && newton >= lo && newton <= hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            let done = (next - u).abs() <= 4.0 * f64::EPSILON || hi - lo <= f64::EPSILON;
+            u = next;
+            if done {
+                break;
+            }
+        }
+        horner(cx, u).0
+    }
+
+    /// Value at `x` (without the slope's division).
     pub fn value(&self, x: f64) -> f64 {
-        self.eval(x).value
+        let (x0, x1) = self.domain();
+        if x < x0 {
+            return self.segments[0].1[0] + self.dydx0 * (x - x0);
+        }
+        if x > x1 {
+            return self.segments[self.segments.len() - 1].1[5] + self.dydx1 * (x - x1);
+        }
+        let (k, u) = self.locate(x);
+        horner(&self.power[k].1, u).0
     }
 }
 
@@ -237,6 +375,22 @@ mod tests {
             check_slope(|x| c.eval(x), x, 1e-6, 1e-6);
             let y = c.value(x);
             assert!((inv.value(y) - x).abs() < 1e-12, "{x}");
+        }
+    }
+
+    #[test]
+    fn affine_solve_inverts_the_curve_everywhere() {
+        let c = elbow();
+        for (alpha, beta) in [(1.0, 0.1), (0.3, 1.0), (0.0, 2.0), (5.0, 1e-3)] {
+            for k in -10..=40 {
+                let x = k as f64 * 0.07 - 0.5; // across both extensions and both segments
+                let target = alpha * c.value(x) + beta * x;
+                let got = c.solve_affine(alpha, beta, target);
+                assert!(
+                    (got - x).abs() <= 1e-11 * (1.0 + x.abs()) / beta.min(1.0),
+                    "α {alpha} β {beta}: {got} vs {x}"
+                );
+            }
         }
     }
 

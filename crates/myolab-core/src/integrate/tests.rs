@@ -100,3 +100,46 @@ fn output_interval_is_covered_by_whole_steps() {
     assert_eq!(substeps(0.0, 1e-3, 2.5e-4).0, 4);
     assert_eq!(substeps(0.0, 1e-3, 3e-4).0, 4);
 }
+
+#[test]
+fn dense_output_samples_meet_the_tolerance_between_steps() {
+    let times: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.01).collect();
+    let mut dp = DormandPrince::new(1e-9, 1e-12, 1.0).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut seen = 0;
+    let y = dp
+        .sample(&mut Harmonic, 0.0, [1.0, 0.0], &times, |k, t, y| {
+            assert_eq!(t, times[k]);
+            assert_eq!(k, seen);
+            seen += 1;
+            worst = worst
+                .max((y[0] - t.cos()).abs())
+                .max((y[1] + t.sin()).abs());
+        })
+        .unwrap();
+    assert_eq!(seen, times.len());
+    assert!(worst < 1e-7, "dense output error {worst}");
+    assert!((y[0] - 10f64.cos()).abs() < 1e-7);
+    // far fewer steps than samples: the samples come from the continuous extension
+    let st = <DormandPrince as Integrator<2>>::stats(&dp);
+    assert!(3 * st.steps < times.len() as u64, "{st:?}");
+    assert_eq!(st.rhs_evaluations, 1 + 6 * (st.steps + st.rejected_steps));
+}
+
+#[test]
+fn dense_output_is_fourth_order_inside_a_step() {
+    // one step of size h, sampled at its middle: the interpolant's error falls as h^5
+    let mid_error = |h: f64| {
+        let mut dp = DormandPrince::new(1e3, 1e3, h).unwrap(); // tolerances loose: one step
+        let mut e = 0.0;
+        dp.sample(&mut Harmonic, 0.0, [1.0, 0.0], &[0.5 * h, h], |k, t, y| {
+            if k == 0 {
+                e = (y[0] - t.cos()).abs() + (y[1] + t.sin()).abs();
+            }
+        })
+        .unwrap();
+        e
+    };
+    let p = (mid_error(0.4) / mid_error(0.2)).log2();
+    assert!((p - 5.0).abs() < 0.3, "local order of the dense output {p}");
+}

@@ -136,6 +136,9 @@ pub struct DeGroote {
     kt: f64,
     /// Fibre width `l_opt·sin φ_opt` (m).
     width: f64,
+    /// `f_PE`'s offset and denominator (they depend on the properties only).
+    pe_offset: f64,
+    pe_denom: f64,
 }
 
 /// Everything at one instant.
@@ -178,9 +181,13 @@ impl DeGroote {
                 "must be in [0, π/2)",
             ));
         }
+        let e0 = p.passive_fiber_strain_at_one_norm_force;
+        let pe_offset = (KPE * (MIN_NORM_FIBER_LENGTH - 1.0) / e0).exp();
         Ok(Self {
             kt: tendon_stiffness(p.tendon_strain_at_one_norm_force),
             width: p.optimal_fiber_length * p.pennation_angle_at_optimal.sin(),
+            pe_offset,
+            pe_denom: KPE.exp() - pe_offset,
             p,
         })
     }
@@ -197,7 +204,10 @@ impl DeGroote {
         let (lm, cos_phi) = self.fiber_geometry(mtu_length - lt)?;
         let l = lm / p.optimal_fiber_length;
         let fl = active_force_length(l, p.active_force_width_scale);
-        let fpe = passive_force_length(l, p.passive_fiber_strain_at_one_norm_force);
+        // passive_force_length with its constants cached
+        let fpe = ((KPE * (l - 1.0) / p.passive_fiber_strain_at_one_norm_force).exp()
+            - self.pe_offset)
+            / self.pe_denom;
         let cap = a * fl;
         #[allow(clippy::neg_cmp_op_on_partial_ord)] // also catches NaN
         if !(cap > 0.0) {
@@ -206,11 +216,15 @@ impl DeGroote {
         let fv = (ft / cos_phi - fpe) / cap;
         let v = force_velocity_inverse(fv);
         let vm = v * p.max_contraction_velocity * p.optimal_fiber_length;
-        let lt_norm = lt / p.tendon_slack_length;
-        let dft_dl = C1 * self.kt * (self.kt * (lt_norm - C2)).exp();
+        // f_T' = c1·kT·exp(kT(l̃T − c2)) = kT·(F̃T + c3) on the curve
+        let dft_dl = self.kt * (ft + C3);
         Some(DeGrooteState {
             fiber_length: lm,
-            pennation_angle: cos_phi.acos(),
+            pennation_angle: if self.width == 0.0 {
+                0.0
+            } else {
+                (self.width / lm).asin()
+            },
             norm_fiber_velocity: v,
             tendon_force: ft * p.max_isometric_force,
             active_fiber_force: cap * fv * p.max_isometric_force, // = F̃T/cos φ − f_PE by the balance
@@ -226,6 +240,9 @@ impl DeGroote {
         #[allow(clippy::neg_cmp_op_on_partial_ord)] // also catches NaN
         if !(along_tendon > 0.0) {
             return None;
+        }
+        if self.width == 0.0 {
+            return Some((along_tendon, 1.0));
         }
         let lm = along_tendon.hypot(self.width);
         Some((lm, along_tendon / lm))

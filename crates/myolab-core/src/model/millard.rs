@@ -33,8 +33,13 @@
 //! (`ignore_tendon_compliance`) are not implemented.
 
 use super::opensim_common::{first_order_activation_rate, FixedWidthPennation};
+use super::opensim_elements::{
+    millard_fiber_force_length, millard_tendon_force_length, BezierElastic,
+    MillardActiveForceLength, MillardForceVelocity,
+};
 use crate::element::bezier::{corner, scale_curviness, SegmentedBezier};
 use crate::element::Eval;
+use crate::element::{Elastic, ForceLength, ForceVelocity};
 use crate::integrate::OdeSystem;
 use crate::{positive, ParamError};
 use serde::{Deserialize, Serialize};
@@ -472,11 +477,12 @@ pub fn tendon_force_length_curve(
 pub struct Millard {
     p: MillardParams,
     damped: bool,
-    afl: SegmentedBezier,
-    fv: SegmentedBezier,
+    // the elements (model/opensim_elements.rs), composed
+    afl: MillardActiveForceLength,
+    fv: MillardForceVelocity,
     fv_inv: SegmentedBezier,
-    fpe: SegmentedBezier,
-    fse: SegmentedBezier,
+    fpe: BezierElastic,
+    fse: BezierElastic,
     pennation: FixedWidthPennation,
     min_fiber_length: f64,
     adjustments: Vec<String>,
@@ -609,11 +615,11 @@ impl Millard {
             .max(pennation.minimum_fiber_length())
             .max(SIGNIFICANT_REAL);
         Ok(Self {
-            afl: active_force_length_curve(&p.ActiveForceLengthCurve)?,
-            fv: force_velocity_curve(&p.ForceVelocityCurve)?,
+            afl: MillardActiveForceLength::new(&p.ActiveForceLengthCurve)?,
+            fv: MillardForceVelocity::new(&p.ForceVelocityCurve)?,
             fv_inv: force_velocity_inverse_curve(&p.ForceVelocityCurve)?,
-            fpe: fiber_force_length_curve(&p.FiberForceLengthCurve)?,
-            fse: tendon_force_length_curve(&p.TendonForceLengthCurve)?,
+            fpe: millard_fiber_force_length(&p.FiberForceLengthCurve)?,
+            fse: millard_tendon_force_length(&p.TendonForceLengthCurve)?,
             damped,
             pennation,
             min_fiber_length,
@@ -643,20 +649,20 @@ impl Millard {
     }
 
     pub fn active_force_length(&self, norm_fiber_length: f64) -> Eval {
-        self.afl.eval(norm_fiber_length)
+        self.afl.force_length(norm_fiber_length)
     }
     pub fn passive_force_length(&self, norm_fiber_length: f64) -> Eval {
-        self.fpe.eval(norm_fiber_length)
+        self.fpe.elastic_force(norm_fiber_length)
     }
     pub fn force_velocity(&self, norm_fiber_velocity: f64) -> Eval {
-        self.fv.eval(norm_fiber_velocity)
+        self.fv.force_velocity(norm_fiber_velocity)
     }
     pub fn force_velocity_inverse(&self, force_velocity: f64) -> Eval {
         self.fv_inv.eval(force_velocity)
     }
     /// At normalised tendon length (tendon length / slack length).
     pub fn tendon_force_length(&self, norm_tendon_length: f64) -> Eval {
-        self.fse.eval(norm_tendon_length)
+        self.fse.elastic_force(norm_tendon_length)
     }
 
     /// Activation rate (1/s).
@@ -674,6 +680,35 @@ impl Millard {
     /// muscle-tendon length `l`. `None` where OpenSim raises: the undamped balance at zero
     /// activation or force-length, or 90° pennation.
     pub fn state(&self, a: f64, lm: f64, l: f64) -> Option<MillardState> {
+        let b = self.balance(a, lm, l)?;
+        let p = &self.p;
+        Some(MillardState {
+            fiber_length: b.lm,
+            pennation_angle: b.phi,
+            tendon_length: b.lt,
+            tendon_force: b.fse * p.max_isometric_force,
+            active_force_length: b.fal,
+            passive_force_length: b.fpe,
+            force_velocity: if b.clamped {
+                1.0
+            } else {
+                self.fv.curve().value(b.v)
+            },
+            norm_fiber_velocity: b.v,
+            fiber_velocity: b.v * p.max_contraction_velocity * p.optimal_fiber_length,
+            clamped: b.clamped,
+        })
+    }
+
+    /// Fibre velocity (m/s) alone: [`Self::state`] without the outputs the dynamics do not
+    /// need (the integrators' path).
+    pub fn fiber_velocity(&self, a: f64, lm: f64, l: f64) -> Option<f64> {
+        let b = self.balance(a, lm, l)?;
+        Some(b.v * self.p.max_contraction_velocity * self.p.optimal_fiber_length)
+    }
+
+    /// Lengths, multipliers and the normalised fibre velocity from the force balance.
+    fn balance(&self, a: f64, lm: f64, l: f64) -> Option<Balance> {
         let p = &self.p;
         let a = a.clamp(p.minimum_activation, 1.0);
         let lm = lm.max(self.min_fiber_length);
@@ -684,9 +719,9 @@ impl Millard {
         }
         let lt = l - lm * cos_phi;
         let ln = lm / p.optimal_fiber_length;
-        let fal = self.afl.value(ln);
-        let fpe = self.fpe.value(ln);
-        let fse = self.fse.value(lt / p.tendon_slack_length);
+        let fal = self.afl.curve().value(ln);
+        let fpe = self.fpe.curve().value(ln);
+        let fse = self.fse.curve().value(lt / p.tendon_slack_length);
         let v = if self.damped {
             self.damped_velocity(a, fal, fpe, fse, cos_phi)?
         } else {
@@ -695,53 +730,39 @@ impl Millard {
             }
             self.fv_inv.value((fse / cos_phi - fpe) / (a * fal))
         };
-        let clamped = (lm <= self.min_fiber_length && v <= 0.0) || lm < self.min_fiber_length;
-        let v = if clamped { 0.0 } else { v };
-        Some(MillardState {
-            fiber_length: lm,
-            pennation_angle: phi,
-            tendon_length: lt,
-            tendon_force: fse * p.max_isometric_force,
-            active_force_length: fal,
-            passive_force_length: fpe,
-            force_velocity: if clamped { 1.0 } else { self.fv.value(v) },
-            norm_fiber_velocity: v,
-            fiber_velocity: v * p.max_contraction_velocity * p.optimal_fiber_length,
+        // lm is clamped already: at the bound, a shortening fibre is held
+        let clamped = lm <= self.min_fiber_length && v <= 0.0;
+        Some(Balance {
+            lm,
+            phi,
+            lt,
+            fal,
+            fpe,
+            fse,
+            v: if clamped { 0.0 } else { v },
             clamped,
         })
     }
 
-    /// Root of `g(ṽ) = (a·f_AL·f_V(ṽ) + f_PE + β·ṽ)·cos φ − f_SE` by Newton's method from
-    /// OpenSim's starting point (the undamped solution, limited to ±1). `g' ≥ β cos φ > 0` and
-    /// `g` is piecewise polynomial between linear ends, so Newton converges; bisection on a
-    /// bracket takes over if a step overshoots.
+    /// Tendon force (N) at fibre length `lm` under muscle-tendon length `l`: the length-level
+    /// part of [`Self::state`], without the velocity solve.
+    pub fn tendon_force(&self, lm: f64, l: f64) -> f64 {
+        let lm = lm.max(self.min_fiber_length);
+        let lt = l - lm * self.pennation.angle(lm).cos();
+        self.fse.curve().value(lt / self.p.tendon_slack_length) * self.p.max_isometric_force
+    }
+
+    /// Root of `g(ṽ) = (a·f_AL·f_V(ṽ) + f_PE + β·ṽ)·cos φ − f_SE`. `g' ≥ β cos φ > 0`, so the
+    /// root is unique; it is found in the Bézier parameter of the force-velocity segment that
+    /// holds it ([`SegmentedBezier::solve_affine`]), to rounding. (OpenSim runs Newton's method
+    /// in ṽ from the undamped solution and stops at a residual of 1e-10·F_max.)
     fn damped_velocity(&self, a: f64, fal: f64, fpe: f64, fse: f64, cos_phi: f64) -> Option<f64> {
-        let beta = self.p.fiber_damping;
-        let g = |v: f64| {
-            let fv = self.fv.eval(v);
-            (
-                (a * fal * fv.value + fpe + beta * v) * cos_phi - fse,
-                (a * fal * fv.slope + beta) * cos_phi,
-            )
-        };
-        let guess = {
-            let fv = (fse / cos_phi.max(0.01) - fpe) / (a.max(0.01) * fal.max(0.01));
-            self.fv_inv.value(fv).clamp(-1.0, 1.0)
-        };
-        // bracket: g is increasing, at least with slope β cos φ
-        let (g0, _) = g(guess);
-        let step = g0.abs() / (beta * cos_phi) + 1e-9;
-        let (lo, hi) = if g0 > 0.0 {
-            (guess - step, guess)
-        } else {
-            (guess, guess + step)
-        };
-        // solve_bracketed expects a decreasing function
-        super::solve_bracketed(lo, hi, |v| {
-            let (gv, dg) = g(v);
-            (-gv, -dg)
-        })
-        .or(if g0 == 0.0 { Some(guess) } else { None })
+        let beta = self.p.fiber_damping * cos_phi;
+        let v = self
+            .fv
+            .curve()
+            .solve_affine(a * fal * cos_phi, beta, fse - fpe * cos_phi);
+        v.is_finite().then_some(v)
     }
 
     /// Static equilibrium (OpenSim's initialisation, `computeFiberEquilibrium` with zero
@@ -753,8 +774,10 @@ impl Millard {
         let g = |lm: f64| {
             let cos_phi = self.pennation.angle(lm).cos();
             let ln = lm / p.optimal_fiber_length;
-            self.fse.value((l - lm * cos_phi) / p.tendon_slack_length)
-                - (a * self.afl.value(ln) + self.fpe.value(ln)) * cos_phi
+            self.fse
+                .curve()
+                .value((l - lm * cos_phi) / p.tendon_slack_length)
+                - (a * self.afl.curve().value(ln) + self.fpe.curve().value(ln)) * cos_phi
         };
         let lo = self.min_fiber_length;
         if g(lo) <= 0.0 {
@@ -763,6 +786,19 @@ impl Millard {
         let hi = (l - p.tendon_slack_length).max(lo) + p.optimal_fiber_length;
         super::bisect(lo, hi, g)
     }
+}
+
+/// What the force balance gives at one state.
+struct Balance {
+    lm: f64,
+    phi: f64,
+    lt: f64,
+    fal: f64,
+    fpe: f64,
+    fse: f64,
+    /// Normalised fibre velocity.
+    v: f64,
+    clamped: bool,
 }
 
 /// SimTK's `SignificantReal` (ε^(7/8)).

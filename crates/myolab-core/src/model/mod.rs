@@ -10,6 +10,7 @@ pub mod huxley;
 pub mod millard;
 pub mod mujoco;
 pub mod opensim_common;
+pub mod opensim_elements;
 pub mod presets;
 pub mod thelen;
 pub mod two_element;

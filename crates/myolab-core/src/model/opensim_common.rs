@@ -135,6 +135,8 @@ pub trait OpenSimMuscle {
     fn derivative(&self, y: &[f64; 2], u: f64, l: f64, v: f64) -> [f64; 2];
     /// What OpenSim reports at a state.
     fn outputs(&self, y: &[f64; 2], l: f64, v: f64) -> Option<MuscleOutputs>;
+    /// The tendon force alone (N): a function of the lengths, cheaper than [`Self::outputs`].
+    fn tendon_force(&self, y: &[f64; 2], l: f64) -> f64;
 }
 
 /// The outputs common to OpenSim's muscles (SI units).
@@ -164,6 +166,9 @@ impl<M: OpenSimMuscle + ?Sized, U: Fn(f64) -> f64, K: Fn(f64) -> (f64, f64)>
 }
 
 impl OpenSimMuscle for super::thelen::Thelen {
+    fn tendon_force(&self, y: &[f64; 2], l: f64) -> f64 {
+        super::thelen::Thelen::tendon_force(self, y[1], l)
+    }
     fn class(&self) -> &'static str {
         "Thelen2003Muscle"
     }
@@ -193,6 +198,9 @@ impl OpenSimMuscle for super::thelen::Thelen {
 }
 
 impl OpenSimMuscle for super::millard::Millard {
+    fn tendon_force(&self, y: &[f64; 2], l: f64) -> f64 {
+        super::millard::Millard::tendon_force(self, y[1], l)
+    }
     fn class(&self) -> &'static str {
         "Millard2012EquilibriumMuscle"
     }
@@ -223,6 +231,9 @@ impl OpenSimMuscle for super::millard::Millard {
 }
 
 impl OpenSimMuscle for super::degroote::DeGroote {
+    fn tendon_force(&self, y: &[f64; 2], _l: f64) -> f64 {
+        y[1] * self.p.max_isometric_force
+    }
     fn class(&self) -> &'static str {
         "DeGrooteFregly2016Muscle"
     }
@@ -257,5 +268,33 @@ impl OpenSimMuscle for super::degroote::DeGroote {
             pennation_angle: s.pennation_angle,
             tendon_force: s.tendon_force,
         })
+    }
+}
+
+#[cfg(test)]
+mod muscle_tests {
+    use super::*;
+
+    #[test]
+    fn the_cheap_tendon_force_is_the_full_one() {
+        let th = crate::model::thelen::Thelen::new(Default::default()).unwrap();
+        let mi = crate::model::millard::Millard::new(Default::default()).unwrap();
+        let dg = crate::model::degroote::DeGroote::new(Default::default()).unwrap();
+        let muscles: [&dyn OpenSimMuscle; 3] = [&th, &mi, &dg];
+        for m in muscles {
+            for (y, l, v) in [([0.5, 0.095], 0.3, 0.1), ([0.2, 0.3], 0.29, -0.05)] {
+                let y = if m.second_state() == "fiber_length" {
+                    y
+                } else {
+                    [y[0], y[1] * 2.0]
+                };
+                let full = m.outputs(&y, l, v).unwrap().tendon_force;
+                assert!(
+                    (m.tendon_force(&y, l) - full).abs() <= 1e-12 * full.abs().max(1.0),
+                    "{}",
+                    m.class()
+                );
+            }
+        }
     }
 }

@@ -327,6 +327,15 @@ impl Thelen {
         })
     }
 
+    /// Tendon force (N) at fibre length `lm` under muscle-tendon length `l`: the length-level
+    /// part of [`Self::state`], without the velocity.
+    pub fn tendon_force(&self, lm: f64, l: f64) -> f64 {
+        let lm = lm.max(self.minimum_fiber_length());
+        let lt = l - lm * self.pennation.angle(lm).cos();
+        tendon_force_length(lt / self.p.tendon_slack_length - 1.0, &self.p)
+            * self.p.max_isometric_force
+    }
+
     /// The static equilibrium fibre length (zero fibre velocity: `f_SE = (a·f_AL + f_PE)·cos φ`)
     /// at activation `a` and muscle-tendon length `l`, by bisection. When the muscle-tendon
     /// unit is still, OpenSim's initialisation ([`Self::opensim_initial_fiber_length`]) solves
