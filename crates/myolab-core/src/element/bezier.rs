@@ -89,8 +89,8 @@ pub struct SegmentedBezier {
     dydx0: f64,
     dydx1: f64,
     /// x(u) and dx/du of each segment at u = i/(TABLE − 1): a bracketed first guess for the
-    /// solve (inverse cubic Hermite interpolation, within about 1e-7 of the root, so that
-    /// Newton's method needs one or two steps).
+    /// solve (inverse cubic Hermite interpolation, within about 1e-9 of the root, so that
+    /// Newton's method needs one step).
     /// Entries: x, 1/x'(u), and 1/(x_{i+1} − x_i) (reciprocals kept, so the guess divides
     /// nothing).
     tables: Vec<[(f64, f64, f64); TABLE]>,
@@ -100,7 +100,7 @@ pub struct SegmentedBezier {
 }
 
 /// Points of each segment's x(u) table.
-const TABLE: usize = 33;
+const TABLE: usize = 65;
 
 /// Bernstein control values of a quintic to power-basis coefficients:
 /// `c_j = C(5, j)·Σ_{i≤j} (−1)^{j−i} C(j, i) p_i`.
@@ -241,12 +241,12 @@ impl SegmentedBezier {
                 lo = u;
             }
             let newton = u - f / df;
-            u = if df > 0.0 && newton > lo && newton < hi {
-                newton
-            } else {
-                0.5 * (lo + hi)
-            };
-            if hi - lo <= f64::EPSILON {
+            let inside = df > 0.0 && newton > lo && newton < hi;
+            u = if inside { newton } else { 0.5 * (lo + hi) };
+            // from within 1e-9 a Newton step lands within ~1e-16 (quadratic convergence), so
+            // its residual need not be checked (against bisection on every Millard curve at
+            // curviness 0, default and 1: millard.rs tests)
+            if (inside && f.abs() < 1e-9) || hi - lo <= f64::EPSILON {
                 break;
             }
         }
@@ -335,6 +335,34 @@ impl SegmentedBezier {
         }
         let (k, u) = self.locate(x);
         horner(&self.power[k].1, u).0
+    }
+}
+
+impl SegmentedBezier {
+    /// Reference value by bisection on the Bernstein form (200 halvings), for tests of the
+    /// fast path.
+    #[cfg(test)]
+    pub(crate) fn value_by_bisection(&self, x: f64) -> f64 {
+        let (x0, x1) = self.domain();
+        if x < x0 || x > x1 {
+            return self.value(x);
+        }
+        let k = self
+            .segments
+            .iter()
+            .position(|(sx, _)| x >= sx[0] && x < sx[5])
+            .unwrap_or(self.segments.len() - 1);
+        let (px, py) = &self.segments[k];
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if bernstein(px, mid) < x {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        bernstein(py, 0.5 * (lo + hi))
     }
 }
 

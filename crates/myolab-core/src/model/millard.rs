@@ -854,6 +854,47 @@ mod tests {
     }
 
     #[test]
+    fn fast_curve_evaluation_equals_a_bisection_on_every_curve() {
+        // the one-Newton-step shortcut of SegmentedBezier::locate, checked on the curves it
+        // serves, at default and at extreme curviness
+        for curviness in [None, Some(0.0), Some(1.0)] {
+            let mut p = MillardParams::default();
+            if let Some(c) = curviness {
+                p.ForceVelocityCurve.concentric_curviness = c;
+                p.ForceVelocityCurve.eccentric_curviness = c;
+                p.FiberForceLengthCurve.stiffness_at_low_force = Some(0.2);
+                p.FiberForceLengthCurve.stiffness_at_one_norm_force = Some(2.0 / 0.7);
+                p.FiberForceLengthCurve.curviness = Some(c);
+                p.TendonForceLengthCurve.stiffness_at_one_norm_force = Some(1.375 / 0.049);
+                p.TendonForceLengthCurve.norm_force_at_toe_end = Some(2.0 / 3.0);
+                p.TendonForceLengthCurve.curviness = Some(c);
+            }
+            let curves = [
+                active_force_length_curve(&p.ActiveForceLengthCurve).unwrap(),
+                force_velocity_curve(&p.ForceVelocityCurve).unwrap(),
+                force_velocity_inverse_curve(&p.ForceVelocityCurve).unwrap(),
+                fiber_force_length_curve(&p.FiberForceLengthCurve).unwrap(),
+                tendon_force_length_curve(&p.TendonForceLengthCurve).unwrap(),
+            ];
+            for c in &curves {
+                let (x0, x1) = c.domain();
+                for k in 0..=4000 {
+                    let x = x0 + (x1 - x0) * k as f64 / 4000.0;
+                    let (fast, slow) = (c.value(x), c.value_by_bisection(x));
+                    // both sides solve x(u) = x to 100 ε in x (OpenSim's tolerance), which
+                    // moves y by up to the slope times that
+                    let slope = c.eval(x).slope.abs();
+                    let tol = 1e-13 * slow.abs().max(1.0) + slope * 200.0 * f64::EPSILON;
+                    assert!(
+                        (fast - slow).abs() <= tol,
+                        "{x}: {fast} vs {slow} (slope {slope})"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn damped_velocity_satisfies_the_balance_and_undamped_adjusts_its_curves() {
         let m = Millard::new(MillardParams::default()).unwrap();
         assert!(m.is_damped() && m.adjustments()[0].contains("minimum_value"));
