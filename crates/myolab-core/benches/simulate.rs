@@ -121,6 +121,50 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
+    // OpenSim's three muscles on the reference harness's sine (elastic tendon), Dormand-Prince
+    // with dense output at rtol 1e-6, the tendon force at every 1 ms sample
+    use myolab_core::integrate::DormandPrince;
+    use myolab_core::model::degroote::DeGroote;
+    use myolab_core::model::millard::{Millard, MillardParams};
+    use myolab_core::model::opensim_common::{OpenSimMuscle, OpenSimOde};
+    use myolab_core::model::thelen::Thelen;
+    let thelen = Thelen::new(Default::default()).unwrap();
+    let millard = Millard::new(MillardParams {
+        activation_time_constant: 0.015,
+        deactivation_time_constant: 0.06,
+        ..Default::default()
+    })
+    .unwrap();
+    let degroote = DeGroote::new(Default::default()).unwrap();
+    let muscles: [(&str, &dyn OpenSimMuscle); 3] = [
+        ("thelen", &thelen),
+        ("millard", &millard),
+        ("degroote", &degroote),
+    ];
+    let times: Vec<f64> = (0..=1000).map(|k| k as f64 * 1e-3).collect();
+    let kin = |t: f64| {
+        let w = 2.0 * std::f64::consts::PI;
+        (0.30 + 0.02 * (w * t).sin(), 0.02 * w * (w * t).cos())
+    };
+    for (name, m) in muscles {
+        let y0 = m.initial_state(0.5, 0.3, kin(0.0).1).unwrap();
+        g.bench_function(format!("opensim_{name}_dopri_dense_1e-6_sine"), |b| {
+            b.iter(|| {
+                let mut dp = DormandPrince::new(1e-6, 1e-8, 1.0).unwrap();
+                let mut ode = OpenSimOde {
+                    muscle: m,
+                    excitation: |_| 0.5,
+                    kinematics: kin,
+                };
+                let mut f = 0.0;
+                dp.sample(&mut ode, 0.0, y0, &times, |_, t, y| {
+                    f += m.tendon_force(y, kin(t).0)
+                })
+                .unwrap();
+                black_box(f)
+            })
+        });
+    }
     g.finish();
 }
 
