@@ -151,20 +151,7 @@ fn check(
         "{file}: equilibrium {f0} N vs {}",
         rows[0][c("tendon_force")]
     );
-    let mut ode = MillardOde {
-        muscle: &m,
-        excitation,
-        length,
-    };
-    let worst = common::check_trajectory(
-        file,
-        &h,
-        &rows,
-        &mut ode,
-        [rows[0][a], rows[0][lm]],
-        |t, y| m.state(y[0], y[1], length(t)).unwrap().tendon_force,
-        |_, _, _| {},
-    );
+    let worst = common::check_fiber_length_trajectory(file, &h, &rows, &m, excitation, length);
     eprintln!(
         "{file}: max |tendon force difference| {worst:e} N over {} samples; f_V within {worst_fv:e}",
         rows.len()

@@ -104,20 +104,7 @@ fn check(
         lm0 - rows[0][lm]
     );
     // the trajectory from OpenSim's initial state
-    let mut ode = ThelenOde {
-        muscle: &m,
-        excitation,
-        length,
-    };
-    let worst = common::check_trajectory(
-        file,
-        &h,
-        &rows,
-        &mut ode,
-        [rows[0][a], rows[0][lm]],
-        |t, y| m.state(y[0], y[1], length(t)).unwrap().tendon_force,
-        |_, _, _| {},
-    );
+    let worst = common::check_fiber_length_trajectory(file, &h, &rows, &m, excitation, length);
     eprintln!("{file}: curves within {worst_curve:e} (relative); max |tendon force difference| {worst:e} N over {} samples", rows.len());
 }
 

@@ -315,6 +315,23 @@ impl<'a> Element<'a> {
     }
 }
 
+/// `p.field = e.num("field", p.field)?` for each field: the struct's field names are
+/// OpenSim's property names, and the struct's value before is the default.
+macro_rules! read_props {
+    ($e:expr, $p:expr; $($f:ident),+ $(,)?) => {
+        $( $p.$f = $e.num(stringify!($f), $p.$f)?; )+
+    };
+}
+
+/// The properties every OpenSim `Muscle` has.
+macro_rules! read_muscle_props {
+    ($e:expr, $p:expr) => {
+        read_props!($e, $p; max_isometric_force, optimal_fiber_length, tendon_slack_length,
+            pennation_angle_at_optimal, max_contraction_velocity, activation_time_constant,
+            deactivation_time_constant)
+    };
+}
+
 pub fn parse_degroote(
     path: &Path,
     text: &str,
@@ -323,31 +340,10 @@ pub fn parse_degroote(
     const CLASS: &str = "DeGrooteFregly2016Muscle";
     let (name, mut e) = Element::find(path, text, CLASS, name)?;
     // OpenSim's defaults (Muscle and DeGrooteFregly2016Muscle constructProperties)
-    let d = DeGrooteParams::default();
-    let params = DeGrooteParams {
-        max_isometric_force: e.num("max_isometric_force", d.max_isometric_force)?,
-        optimal_fiber_length: e.num("optimal_fiber_length", d.optimal_fiber_length)?,
-        tendon_slack_length: e.num("tendon_slack_length", d.tendon_slack_length)?,
-        pennation_angle_at_optimal: e
-            .num("pennation_angle_at_optimal", d.pennation_angle_at_optimal)?,
-        max_contraction_velocity: e.num("max_contraction_velocity", d.max_contraction_velocity)?,
-        activation_time_constant: e.num("activation_time_constant", d.activation_time_constant)?,
-        deactivation_time_constant: e
-            .num("deactivation_time_constant", d.deactivation_time_constant)?,
-        activation_dynamics_smoothing: e.num(
-            "activation_dynamics_smoothing",
-            d.activation_dynamics_smoothing,
-        )?,
-        active_force_width_scale: e.num("active_force_width_scale", d.active_force_width_scale)?,
-        passive_fiber_strain_at_one_norm_force: e.num(
-            "passive_fiber_strain_at_one_norm_force",
-            d.passive_fiber_strain_at_one_norm_force,
-        )?,
-        tendon_strain_at_one_norm_force: e.num(
-            "tendon_strain_at_one_norm_force",
-            d.tendon_strain_at_one_norm_force,
-        )?,
-    };
+    let mut params = DeGrooteParams::default();
+    read_muscle_props!(e, params);
+    read_props!(e, params; activation_dynamics_smoothing, active_force_width_scale,
+        passive_fiber_strain_at_one_norm_force, tendon_strain_at_one_norm_force);
     e.require(CLASS, "fiber_damping", "0")?;
     e.require(CLASS, "ignore_tendon_compliance", "false")?;
     e.require(CLASS, "ignore_passive_fiber_force", "false")?;
@@ -364,28 +360,10 @@ pub fn parse_thelen(path: &Path, text: &str, name: Option<&str>) -> Result<OsimT
     let (name, mut e) = Element::find(path, text, CLASS, name)?;
     // Muscle's defaults for the geometry, Thelen2003Muscle's for the rest (as OpenSim 4.6
     // reports them: ThelenParams::default)
-    let d = ThelenParams::default();
-    let params = ThelenParams {
-        max_isometric_force: e.num("max_isometric_force", d.max_isometric_force)?,
-        optimal_fiber_length: e.num("optimal_fiber_length", d.optimal_fiber_length)?,
-        tendon_slack_length: e.num("tendon_slack_length", d.tendon_slack_length)?,
-        pennation_angle_at_optimal: e
-            .num("pennation_angle_at_optimal", d.pennation_angle_at_optimal)?,
-        max_contraction_velocity: e.num("max_contraction_velocity", d.max_contraction_velocity)?,
-        activation_time_constant: e.num("activation_time_constant", d.activation_time_constant)?,
-        deactivation_time_constant: e
-            .num("deactivation_time_constant", d.deactivation_time_constant)?,
-        minimum_activation: e.num("minimum_activation", d.minimum_activation)?,
-        maximum_pennation_angle: e.num("maximum_pennation_angle", d.maximum_pennation_angle)?,
-        FmaxTendonStrain: e.num("FmaxTendonStrain", d.FmaxTendonStrain)?,
-        FmaxMuscleStrain: e.num("FmaxMuscleStrain", d.FmaxMuscleStrain)?,
-        KshapeActive: e.num("KshapeActive", d.KshapeActive)?,
-        KshapePassive: e.num("KshapePassive", d.KshapePassive)?,
-        Af: e.num("Af", d.Af)?,
-        Flen: e.num("Flen", d.Flen)?,
-        fv_linear_extrap_threshold: e
-            .num("fv_linear_extrap_threshold", d.fv_linear_extrap_threshold)?,
-    };
+    let mut params = ThelenParams::default();
+    read_muscle_props!(e, params);
+    read_props!(e, params; minimum_activation, maximum_pennation_angle, FmaxTendonStrain,
+        FmaxMuscleStrain, KshapeActive, KshapePassive, Af, Flen, fv_linear_extrap_threshold);
     e.require(CLASS, "ignore_tendon_compliance", "false")?;
     e.require(CLASS, "ignore_activation_dynamics", "false")?;
     Ok(OsimMuscle {
@@ -405,22 +383,9 @@ pub fn parse_millard(path: &Path, text: &str, name: Option<&str>) -> Result<Osim
     ];
     let (name, mut e) = Element::find(path, text, CLASS, name)?;
     e.nested.extend(e.children(&CURVES));
-    let d = MillardParams::default();
-    let mut p = MillardParams {
-        max_isometric_force: e.num("max_isometric_force", d.max_isometric_force)?,
-        optimal_fiber_length: e.num("optimal_fiber_length", d.optimal_fiber_length)?,
-        tendon_slack_length: e.num("tendon_slack_length", d.tendon_slack_length)?,
-        pennation_angle_at_optimal: e
-            .num("pennation_angle_at_optimal", d.pennation_angle_at_optimal)?,
-        max_contraction_velocity: e.num("max_contraction_velocity", d.max_contraction_velocity)?,
-        fiber_damping: e.num("fiber_damping", d.fiber_damping)?,
-        activation_time_constant: e.num("activation_time_constant", d.activation_time_constant)?,
-        deactivation_time_constant: e
-            .num("deactivation_time_constant", d.deactivation_time_constant)?,
-        minimum_activation: e.num("minimum_activation", d.minimum_activation)?,
-        maximum_pennation_angle: e.num("maximum_pennation_angle", d.maximum_pennation_angle)?,
-        ..d
-    };
+    let mut p = MillardParams::default();
+    read_muscle_props!(e, p);
+    read_props!(e, p; fiber_damping, minimum_activation, maximum_pennation_angle);
     e.require(CLASS, "ignore_tendon_compliance", "false")?;
     e.require(CLASS, "ignore_activation_dynamics", "false")?;
     let mut defaulted = std::mem::take(&mut e.defaulted);
@@ -435,60 +400,40 @@ pub fn parse_millard(path: &Path, text: &str, name: Option<&str>) -> Result<Osim
             defaulted: Vec::new(),
         })
     };
+    // a name used by two curves is listed with its curve's name
+    let qualified = |curve: &'static str, n: &'static str| match (curve, n) {
+        ("FiberForceLengthCurve", "strain_at_one_norm_force") => {
+            "FiberForceLengthCurve.strain_at_one_norm_force"
+        }
+        ("TendonForceLengthCurve", "strain_at_one_norm_force") => {
+            "TendonForceLengthCurve.strain_at_one_norm_force"
+        }
+        _ => n,
+    };
     let mut c = curve(CURVES[0]);
-    let a = &mut p.ActiveForceLengthCurve;
-    a.min_norm_active_fiber_length = c.num(
-        "min_norm_active_fiber_length",
-        a.min_norm_active_fiber_length,
-    )?;
-    a.transition_norm_fiber_length = c.num(
-        "transition_norm_fiber_length",
-        a.transition_norm_fiber_length,
-    )?;
-    a.max_norm_active_fiber_length = c.num(
-        "max_norm_active_fiber_length",
-        a.max_norm_active_fiber_length,
-    )?;
-    a.shallow_ascending_slope = c.num("shallow_ascending_slope", a.shallow_ascending_slope)?;
-    a.minimum_value = c.num("minimum_value", a.minimum_value)?;
-    defaulted.extend(c.defaulted.iter().copied());
+    read_props!(c, p.ActiveForceLengthCurve; min_norm_active_fiber_length,
+        transition_norm_fiber_length, max_norm_active_fiber_length, shallow_ascending_slope,
+        minimum_value);
+    defaulted.extend(c.defaulted.iter().map(|n| qualified(CURVES[0], n)));
     let mut c = curve(CURVES[1]);
-    let f = &mut p.ForceVelocityCurve;
-    f.concentric_slope_at_vmax = c.num("concentric_slope_at_vmax", f.concentric_slope_at_vmax)?;
-    f.concentric_slope_near_vmax =
-        c.num("concentric_slope_near_vmax", f.concentric_slope_near_vmax)?;
-    f.isometric_slope = c.num("isometric_slope", f.isometric_slope)?;
-    f.eccentric_slope_at_vmax = c.num("eccentric_slope_at_vmax", f.eccentric_slope_at_vmax)?;
-    f.eccentric_slope_near_vmax =
-        c.num("eccentric_slope_near_vmax", f.eccentric_slope_near_vmax)?;
-    f.max_eccentric_velocity_force_multiplier = c.num(
-        "max_eccentric_velocity_force_multiplier",
-        f.max_eccentric_velocity_force_multiplier,
-    )?;
-    f.concentric_curviness = c.num("concentric_curviness", f.concentric_curviness)?;
-    f.eccentric_curviness = c.num("eccentric_curviness", f.eccentric_curviness)?;
-    defaulted.extend(c.defaulted.iter().copied());
+    read_props!(c, p.ForceVelocityCurve; concentric_slope_at_vmax, concentric_slope_near_vmax,
+        isometric_slope, eccentric_slope_at_vmax, eccentric_slope_near_vmax,
+        max_eccentric_velocity_force_multiplier, concentric_curviness, eccentric_curviness);
+    defaulted.extend(c.defaulted.iter().map(|n| qualified(CURVES[1], n)));
     let mut c = curve(CURVES[2]);
     let fp = &mut p.FiberForceLengthCurve;
-    fp.strain_at_zero_force = c.num("strain_at_zero_force", fp.strain_at_zero_force)?;
-    fp.strain_at_one_norm_force = c.num("strain_at_one_norm_force", fp.strain_at_one_norm_force)?;
+    read_props!(c, fp; strain_at_zero_force, strain_at_one_norm_force);
     fp.stiffness_at_low_force = c.opt("stiffness_at_low_force")?;
     fp.stiffness_at_one_norm_force = c.opt("stiffness_at_one_norm_force")?;
     fp.curviness = c.opt("curviness")?;
-    defaulted.extend(c.defaulted.iter().map(|n| match *n {
-        "strain_at_one_norm_force" => "FiberForceLengthCurve.strain_at_one_norm_force",
-        other => other,
-    }));
+    defaulted.extend(c.defaulted.iter().map(|n| qualified(CURVES[2], n)));
     let mut c = curve(CURVES[3]);
     let t = &mut p.TendonForceLengthCurve;
-    t.strain_at_one_norm_force = c.num("strain_at_one_norm_force", t.strain_at_one_norm_force)?;
+    read_props!(c, t; strain_at_one_norm_force);
     t.stiffness_at_one_norm_force = c.opt("stiffness_at_one_norm_force")?;
     t.norm_force_at_toe_end = c.opt("norm_force_at_toe_end")?;
     t.curviness = c.opt("curviness")?;
-    defaulted.extend(c.defaulted.iter().map(|n| match *n {
-        "strain_at_one_norm_force" => "TendonForceLengthCurve.strain_at_one_norm_force",
-        other => other,
-    }));
+    defaulted.extend(c.defaulted.iter().map(|n| qualified(CURVES[3], n)));
     Ok(OsimMuscle {
         name,
         params: p,

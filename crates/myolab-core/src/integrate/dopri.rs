@@ -64,6 +64,70 @@ const E5: f64 = -17253.0 / 339200.0;
 const E6: f64 = 22.0 / 525.0;
 const E7: f64 = -1.0 / 40.0;
 
+/// One Dormand-Prince step of size `h` from `(t, y)` with first stage `k1`: the new state,
+/// the seven stages (the last is `f(t + h, y_new)`, the next step's first) and the error
+/// norm (RMS of the embedded error over `atol + rtol·max(|y|, |y_new|)`).
+struct Attempt<const N: usize> {
+    yn: [f64; N],
+    k: [[f64; N]; 7],
+    err: f64,
+}
+
+impl DormandPrince {
+    fn attempt<const N: usize, S: OdeSystem<N>>(
+        &self,
+        sys: &mut S,
+        t: f64,
+        y: &[f64; N],
+        h: f64,
+        k1: [f64; N],
+    ) -> Attempt<N> {
+        let comb = |ks: &[(&[f64; N], f64)]| {
+            let mut o = *y;
+            for (k, a) in ks {
+                for i in 0..N {
+                    o[i] += h * a * k[i];
+                }
+            }
+            o
+        };
+        let k2 = sys.rhs(t + C2 * h, &comb(&[(&k1, A21)]));
+        let k3 = sys.rhs(t + C3 * h, &comb(&[(&k1, A31), (&k2, A32)]));
+        let k4 = sys.rhs(t + C4 * h, &comb(&[(&k1, A41), (&k2, A42), (&k3, A43)]));
+        let k5 = sys.rhs(
+            t + C5 * h,
+            &comb(&[(&k1, A51), (&k2, A52), (&k3, A53), (&k4, A54)]),
+        );
+        let k6 = sys.rhs(
+            t + h,
+            &comb(&[(&k1, A61), (&k2, A62), (&k3, A63), (&k4, A64), (&k5, A65)]),
+        );
+        let yn = comb(&[(&k1, B1), (&k3, B3), (&k4, B4), (&k5, B5), (&k6, B6)]);
+        let k7 = sys.rhs(t + h, &yn);
+        let mut err2 = 0.0;
+        for i in 0..N {
+            let e =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let sc = self.atol + self.rtol * y[i].abs().max(yn[i].abs());
+            err2 += (e / sc) * (e / sc);
+        }
+        Attempt {
+            yn,
+            k: [k1, k2, k3, k4, k5, k6, k7],
+            err: (err2 / N as f64).sqrt(),
+        }
+    }
+
+    /// The step-size factor after an error norm `err`.
+    fn factor(err: f64) -> f64 {
+        if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+        }
+    }
+}
+
 // continuous extension of order 4 (Hairer, Nørsett & Wanner, Solving ODEs I, II.6; the
 // coefficients of `dopri5`'s `contd5`)
 const D1: f64 = -12715105075.0 / 11282082432.0;
@@ -109,15 +173,6 @@ impl DormandPrince {
         }
         let mut k1 = sys.rhs(t, &y);
         self.stats.rhs_evaluations += 1;
-        let comb = |y: &[f64; N], h: f64, ks: &[(&[f64; N], f64)]| {
-            let mut o = *y;
-            for (k, a) in ks {
-                for i in 0..N {
-                    o[i] += h * a * k[i];
-                }
-            }
-            o
-        };
         while next < times.len() {
             let remaining = t_end - t;
             let mut h = self.h.min(self.h_max);
@@ -125,44 +180,10 @@ impl DormandPrince {
             if last {
                 h = remaining;
             }
-            let k2 = sys.rhs(t + C2 * h, &comb(&y, h, &[(&k1, A21)]));
-            let k3 = sys.rhs(t + C3 * h, &comb(&y, h, &[(&k1, A31), (&k2, A32)]));
-            let k4 = sys.rhs(
-                t + C4 * h,
-                &comb(&y, h, &[(&k1, A41), (&k2, A42), (&k3, A43)]),
-            );
-            let k5 = sys.rhs(
-                t + C5 * h,
-                &comb(&y, h, &[(&k1, A51), (&k2, A52), (&k3, A53), (&k4, A54)]),
-            );
-            let k6 = sys.rhs(
-                t + h,
-                &comb(
-                    &y,
-                    h,
-                    &[(&k1, A61), (&k2, A62), (&k3, A63), (&k4, A64), (&k5, A65)],
-                ),
-            );
-            let yn = comb(
-                &y,
-                h,
-                &[(&k1, B1), (&k3, B3), (&k4, B4), (&k5, B5), (&k6, B6)],
-            );
-            let k7 = sys.rhs(t + h, &yn);
+            let Attempt { yn, k, err } = self.attempt(sys, t, &y, h, k1);
+            let [_, _, k3, k4, k5, k6, k7] = k;
             self.stats.rhs_evaluations += 6;
-            let mut err2 = 0.0;
-            for i in 0..N {
-                let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sc = self.atol + self.rtol * y[i].abs().max(yn[i].abs());
-                err2 += (e / sc) * (e / sc);
-            }
-            let err = (err2 / N as f64).sqrt();
-            let factor = if err == 0.0 {
-                5.0
-            } else {
-                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-            };
+            let factor = Self::factor(err);
             if !(err <= 1.0 && err.is_finite() && yn.iter().all(|v| v.is_finite())) {
                 self.stats.rejected_steps += 1;
                 self.h = h * if err.is_finite() {
@@ -237,15 +258,6 @@ impl<const N: usize> Integrator<N> for DormandPrince {
         if self.h <= 0.0 {
             self.h = ((t1 - t0) * 0.1).min(self.h_max);
         }
-        let comb = |y: &[f64; N], h: f64, ks: &[(&[f64; N], f64)]| {
-            let mut out = *y;
-            for (k, a) in ks {
-                for i in 0..N {
-                    out[i] += h * a * k[i];
-                }
-            }
-            out
-        };
         while t < t1 {
             let remaining = t1 - t;
             let mut h = self.h.min(self.h_max);
@@ -254,44 +266,9 @@ impl<const N: usize> Integrator<N> for DormandPrince {
                 h = remaining;
             }
             let k1 = sys.rhs(t, y);
-            let k2 = sys.rhs(t + C2 * h, &comb(y, h, &[(&k1, A21)]));
-            let k3 = sys.rhs(t + C3 * h, &comb(y, h, &[(&k1, A31), (&k2, A32)]));
-            let k4 = sys.rhs(
-                t + C4 * h,
-                &comb(y, h, &[(&k1, A41), (&k2, A42), (&k3, A43)]),
-            );
-            let k5 = sys.rhs(
-                t + C5 * h,
-                &comb(y, h, &[(&k1, A51), (&k2, A52), (&k3, A53), (&k4, A54)]),
-            );
-            let k6 = sys.rhs(
-                t + h,
-                &comb(
-                    y,
-                    h,
-                    &[(&k1, A61), (&k2, A62), (&k3, A63), (&k4, A64), (&k5, A65)],
-                ),
-            );
-            let yn = comb(
-                y,
-                h,
-                &[(&k1, B1), (&k3, B3), (&k4, B4), (&k5, B5), (&k6, B6)],
-            );
-            let k7 = sys.rhs(t + h, &yn);
+            let Attempt { yn, err, .. } = self.attempt(sys, t, y, h, k1);
             self.stats.rhs_evaluations += 7;
-            let mut err2 = 0.0;
-            for i in 0..N {
-                let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sc = self.atol + self.rtol * y[i].abs().max(yn[i].abs());
-                err2 += (e / sc) * (e / sc);
-            }
-            let err = (err2 / N as f64).sqrt();
-            let factor = if err == 0.0 {
-                5.0
-            } else {
-                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-            };
+            let factor = Self::factor(err);
             if err <= 1.0 && err.is_finite() {
                 *y = yn;
                 t = if last { t1 } else { t + h };

@@ -20,7 +20,6 @@
 //! than return an infinite velocity (the caller's excitation keeps `a > 0`). Fibre damping and
 //! the implicit tendon mode are not implemented.
 
-use crate::integrate::OdeSystem;
 use crate::ParamError;
 
 /// Curve constants of the published model (hard-coded in OpenSim).
@@ -268,33 +267,6 @@ impl DeGroote {
                 - ft
         };
         super::bisect(1e-12, 5.0, g)
-    }
-}
-
-/// `[a, F̃T]` under excitation `e(t)` and muscle-tendon kinematics `(L(t), V(t))`.
-pub struct DeGrooteOde<'a, E: Fn(f64) -> f64, K: Fn(f64) -> (f64, f64)> {
-    pub muscle: &'a DeGroote,
-    pub excitation: E,
-    pub kinematics: K,
-}
-
-impl<E: Fn(f64) -> f64, K: Fn(f64) -> (f64, f64)> OdeSystem<2> for DeGrooteOde<'_, E, K> {
-    fn rhs(&mut self, t: f64, y: &[f64; 2]) -> [f64; 2] {
-        let p = &self.muscle.p;
-        let e = (self.excitation)(t);
-        let (l, v) = (self.kinematics)(t);
-        let da = activation_derivative(
-            y[0],
-            e,
-            p.activation_time_constant,
-            p.deactivation_time_constant,
-            p.activation_dynamics_smoothing,
-        );
-        let dft = self
-            .muscle
-            .state(y[0], y[1], l, v)
-            .map_or(f64::NAN, |s| s.norm_tendon_force_derivative);
-        [da, dft]
     }
 }
 

@@ -40,7 +40,6 @@ use super::opensim_elements::{
 use crate::element::bezier::{corner, scale_curviness, SegmentedBezier};
 use crate::element::Eval;
 use crate::element::{Elastic, ForceLength, ForceVelocity};
-use crate::integrate::OdeSystem;
 use crate::{positive, ParamError};
 use serde::{Deserialize, Serialize};
 
@@ -803,26 +802,6 @@ struct Balance {
 
 /// SimTK's `SignificantReal` (ε^(7/8)).
 const SIGNIFICANT_REAL: f64 = 1.942_890_293_094_024e-14;
-
-/// `[a, l_M]` under excitation `u(t)` and muscle-tendon length `L(t)`.
-pub struct MillardOde<'a, U: Fn(f64) -> f64, K: Fn(f64) -> f64> {
-    pub muscle: &'a Millard,
-    pub excitation: U,
-    pub length: K,
-}
-
-impl<U: Fn(f64) -> f64, K: Fn(f64) -> f64> OdeSystem<2> for MillardOde<'_, U, K> {
-    fn rhs(&mut self, t: f64, y: &[f64; 2]) -> [f64; 2] {
-        let da = self
-            .muscle
-            .activation_derivative(y[0], (self.excitation)(t));
-        let v = self
-            .muscle
-            .state(y[0], y[1], (self.length)(t))
-            .map_or(f64::NAN, |s| s.fiber_velocity);
-        [da, v]
-    }
-}
 
 #[cfg(test)]
 mod tests {

@@ -27,7 +27,6 @@
 //! [`Thelen::opensim_initial_fiber_length`].
 
 use super::opensim_common::FixedWidthPennation;
-use crate::integrate::OdeSystem;
 use crate::{positive, ParamError};
 use serde::{Deserialize, Serialize};
 
@@ -470,24 +469,6 @@ impl Thelen {
         } else {
             None
         }
-    }
-}
-
-/// `[a, l_M]` under excitation `u(t)` and muscle-tendon kinematics `L(t)`.
-pub struct ThelenOde<'a, U: Fn(f64) -> f64, K: Fn(f64) -> f64> {
-    pub muscle: &'a Thelen,
-    pub excitation: U,
-    pub length: K,
-}
-
-impl<U: Fn(f64) -> f64, K: Fn(f64) -> f64> OdeSystem<2> for ThelenOde<'_, U, K> {
-    fn rhs(&mut self, t: f64, y: &[f64; 2]) -> [f64; 2] {
-        let da = activation_derivative(y[0], (self.excitation)(t), &self.muscle.p);
-        let v = self
-            .muscle
-            .state(y[0], y[1], (self.length)(t))
-            .map_or(f64::NAN, |s| s.fiber_velocity);
-        [da, v]
     }
 }
 

@@ -106,3 +106,32 @@ pub fn check_trajectory<S: myolab_core::integrate::OdeSystem<2>>(
     }
     worst
 }
+
+/// [`check_trajectory`] for an OpenSim muscle whose state holds the fibre length (Thelen,
+/// Millard): its dynamics use the muscle-tendon length only, and the tendon force is read
+/// from the state. Starts from the reference's first row.
+#[allow(dead_code)]
+pub fn check_fiber_length_trajectory(
+    file: &str,
+    header: &[String],
+    rows: &[Vec<f64>],
+    muscle: &dyn myolab_core::model::opensim_common::OpenSimMuscle,
+    excitation: impl Fn(f64) -> f64 + Copy,
+    length: impl Fn(f64) -> f64 + Copy,
+) -> f64 {
+    let (a, lm) = (col(header, "activation"), col(header, "fiber_length"));
+    let mut ode = myolab_core::model::opensim_common::OpenSimOde {
+        muscle,
+        excitation,
+        kinematics: |t| (length(t), 0.0),
+    };
+    check_trajectory(
+        file,
+        header,
+        rows,
+        &mut ode,
+        [rows[0][a], rows[0][lm]],
+        |t, y| muscle.tendon_force(y, length(t)),
+        |_, _, _| {},
+    )
+}
