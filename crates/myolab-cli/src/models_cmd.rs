@@ -11,7 +11,69 @@ struct ModelDoc {
     source: &'static str,
     state: &'static str,
     presets: Vec<String>,
-    parameters: Vec<ParamInfo>,
+    parameters: Vec<ParamDoc>,
+}
+
+#[derive(Serialize)]
+struct ParamDoc {
+    name: String,
+    unit: &'static str,
+    default: f64,
+    meaning: String,
+    source: String,
+}
+
+impl From<ParamInfo> for ParamDoc {
+    fn from(p: ParamInfo) -> Self {
+        Self {
+            name: p.name.into(),
+            unit: p.unit,
+            default: p.default,
+            meaning: p.meaning.into(),
+            source: p.source.into(),
+        }
+    }
+}
+
+/// An OpenSim muscle's properties with OpenSim 4.6's defaults, from its parameter struct
+/// (whose field names are OpenSim's property names; a curve object's as `Curve.property`;
+/// optional properties left unset are omitted).
+fn opensim_params(defaults: serde_json::Value) -> Vec<ParamDoc> {
+    fn unit(name: &str) -> &'static str {
+        match name {
+            "max_isometric_force" => "N",
+            "optimal_fiber_length" | "tendon_slack_length" => "m",
+            "pennation_angle_at_optimal" | "maximum_pennation_angle" => "rad",
+            "activation_time_constant" | "deactivation_time_constant" => "s",
+            "max_contraction_velocity" => "l_opt/s",
+            _ => "-",
+        }
+    }
+    let mut out = Vec::new();
+    let mut add = |name: String, leaf: &str, v: &serde_json::Value| {
+        if let Some(x) = v.as_f64() {
+            out.push(ParamDoc {
+                unit: unit(leaf),
+                default: x,
+                meaning: "OpenSim property of the same name (docs/models.md §9)".into(),
+                source: "OpenSim 4.6 default".into(),
+                name,
+            });
+        }
+    };
+    if let serde_json::Value::Object(m) = defaults {
+        for (k, v) in &m {
+            match v {
+                serde_json::Value::Object(inner) => {
+                    for (k2, v2) in inner {
+                        add(format!("{k}.{k2}"), k2, v2);
+                    }
+                }
+                _ => add(k.clone(), k, v),
+            }
+        }
+    }
+    out
 }
 
 fn docs() -> Vec<ModelDoc> {
@@ -26,7 +88,7 @@ fn docs() -> Vec<ModelDoc> {
             source: "Perreault, Heckman & Sandercock, eq. 1; curves: Otten 1987, Hill 1938, Thelen 2003 (tendon form)",
             state: "fibre_length_mm",
             presets: vec!["cat_soleus".into()],
-            parameters: TwoElement::parameter_info(),
+            parameters: TwoElement::parameter_info().into_iter().map(Into::into).collect(),
         },
         ModelDoc {
             kind: "four_element",
@@ -34,7 +96,7 @@ fn docs() -> Vec<ModelDoc> {
             source: "Blümel et al. 2012, eqs. 5-14 and Fig. 1",
             state: "ce_length_mm, ce_velocity_mm_per_s",
             presets: insects.clone(),
-            parameters: FourElement::parameter_info(),
+            parameters: FourElement::parameter_info().into_iter().map(Into::into).collect(),
         },
         ModelDoc {
             kind: "four_element_massless",
@@ -42,7 +104,31 @@ fn docs() -> Vec<ModelDoc> {
             source: "massless limit of Blümel et al. 2012",
             state: "ce_length_mm",
             presets: insects,
-            parameters: FourElement::parameter_info(),
+            parameters: FourElement::parameter_info().into_iter().map(Into::into).collect(),
+        },
+        ModelDoc {
+            kind: "Thelen2003Muscle",
+            summary: "OpenSim's Thelen 2003 muscle, elastic tendon, fixed-width pennation; SI units; `myolab osim` simulates it from an .osim file",
+            source: "Thelen 2003, J Biomech Eng 125:70; OpenSim 4.6 (equal to its outputs, tests/opensim_thelen_parity.rs)",
+            state: "activation, fiber_length_m",
+            presets: vec![],
+            parameters: opensim_params(serde_json::to_value(myolab_core::model::thelen::ThelenParams::default()).unwrap_or_default()),
+        },
+        ModelDoc {
+            kind: "Millard2012EquilibriumMuscle",
+            summary: "OpenSim's Millard 2012 muscle: quintic-Bézier curves, fibre damping, elastic tendon, fixed-width pennation; SI units",
+            source: "Millard et al. 2013, J Biomech Eng 135:021005; OpenSim 4.6 (tests/opensim_millard_parity.rs)",
+            state: "activation, fiber_length_m",
+            presets: vec![],
+            parameters: opensim_params(serde_json::to_value(myolab_core::model::millard::MillardParams::default()).unwrap_or_default()),
+        },
+        ModelDoc {
+            kind: "DeGrooteFregly2016Muscle",
+            summary: "OpenSim's De Groote 2016 muscle, explicit tendon-force state, fixed-width pennation; SI units",
+            source: "De Groote et al. 2016, Ann Biomed Eng 44:2922; OpenSim 4.6 (tests/opensim_degroote_parity.rs)",
+            state: "activation, normalized_tendon_force",
+            presets: vec![],
+            parameters: opensim_params(serde_json::to_value(myolab_core::model::degroote::DeGrooteParams::default()).unwrap_or_default()),
         },
     ]
 }
@@ -55,13 +141,12 @@ pub fn print(json: bool) -> Result<()> {
     }
     for m in d {
         println!(
-            "{}\n  {}\n  source: {}\n  state: {}\n  presets: {}",
-            m.kind,
-            m.summary,
-            m.source,
-            m.state,
-            m.presets.join(", ")
+            "{}\n  {}\n  source: {}\n  state: {}",
+            m.kind, m.summary, m.source, m.state
         );
+        if !m.presets.is_empty() {
+            println!("  presets: {}", m.presets.join(", "));
+        }
         println!(
             "  {:<30} {:>12}  {:<11} meaning — source",
             "parameter", "default", "unit"

@@ -57,22 +57,21 @@ pub struct OsimArgs {
 
 /// `--excitation`: a constant or `t:u` points with increasing times.
 pub fn parse_excitation(text: &str) -> Result<Vec<(f64, f64)>> {
-    let number = |s: &str, what: &str, item: usize| -> Result<f64> {
-        s.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .with_context(|| format!("--excitation, item {item} (`{s}`): {what} is not a number"))
-    };
     let mut pts = Vec::new();
     for (k, item) in text.split(',').enumerate() {
         let item_no = k + 1;
+        let number = |s: &str, what: &str| -> Result<f64> {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .with_context(|| {
+                    format!("--excitation, item {item_no} (`{item}`): {what} `{s}` is not a number")
+                })
+        };
         let (t, u) = match item.split_once(':') {
-            Some((t, u)) => (
-                number(t, "the time", item_no)?,
-                number(u, "the value", item_no)?,
-            ),
-            None if text.split(',').count() == 1 => (0.0, number(item, "the value", item_no)?),
+            Some((t, u)) => (number(t, "the time")?, number(u, "the value")?),
+            None if text.split(',').count() == 1 => (0.0, number(item, "the value")?),
             None => bail!("--excitation, item {item_no} (`{item}`): expected time:value"),
         };
         if !(0.0..=1.0).contains(&u) {
@@ -300,14 +299,17 @@ mod tests {
     fn excitation_is_a_constant_or_increasing_points() {
         assert_eq!(parse_excitation("0.5").unwrap(), vec![(0.0, 0.5)]);
         let p = parse_excitation("0:0.05, 0.1:0.05,0.11:1").unwrap();
-        assert_eq!(interpolate(&p, 0.105), 0.525);
+        assert!((interpolate(&p, 0.105) - 0.525).abs() < 1e-12);
         assert_eq!(interpolate(&p, 5.0), 1.0);
         for (bad, says) in [
             (
                 "0:0.1,0:0.2",
                 "item 2 (`0:0.2`): time 0 s does not increase",
             ),
-            ("0:0.1,x:0.2", "item 2 (`x:0.2`): the time is not a number"),
+            (
+                "0:0.1,x:0.2",
+                "item 2 (`x:0.2`): the time `x` is not a number",
+            ),
             ("1.5", "excitation 1.5 is outside [0, 1]"),
             ("0:0.1,0.5", "item 2 (`0.5`): expected time:value"),
         ] {

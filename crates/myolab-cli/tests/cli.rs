@@ -124,7 +124,7 @@ fn demo_writes_traces_figures_and_an_index() {
 }
 
 #[test]
-fn models_lists_both_seed_models_with_sources() {
+fn models_lists_the_seed_and_peer_models_with_sources() {
     let o = myolab().args(["models", "--json"]).output().unwrap();
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -136,7 +136,26 @@ fn models_lists_both_seed_models_with_sources() {
         .collect();
     assert_eq!(
         kinds,
-        ["two_element", "four_element", "four_element_massless"]
+        [
+            "two_element",
+            "four_element",
+            "four_element_massless",
+            "Thelen2003Muscle",
+            "Millard2012EquilibriumMuscle",
+            "DeGrooteFregly2016Muscle"
+        ]
+    );
+    // OpenSim's defaults, as its Python package reports them (Thelen's τ_deact is 0.05 s)
+    let thelen = &v.as_array().unwrap()[3]["parameters"];
+    let tau = thelen
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "deactivation_time_constant")
+        .unwrap();
+    assert_eq!(
+        (tau["default"].as_f64(), tau["unit"].as_str()),
+        (Some(0.05), Some("s"))
     );
     for m in v.as_array().unwrap() {
         for p in m["parameters"].as_array().unwrap() {

@@ -128,7 +128,11 @@ fn benches(c: &mut Criterion) {
     use myolab_core::model::millard::{Millard, MillardParams};
     use myolab_core::model::opensim_common::{OpenSimMuscle, OpenSimOde};
     use myolab_core::model::thelen::Thelen;
-    let thelen = Thelen::new(Default::default()).unwrap();
+    let thelen = Thelen::new(myolab_core::model::thelen::ThelenParams {
+        deactivation_time_constant: 0.06,
+        ..Default::default()
+    })
+    .unwrap();
     let millard = Millard::new(MillardParams {
         activation_time_constant: 0.015,
         deactivation_time_constant: 0.06,

@@ -123,8 +123,12 @@ fn main() {
     let (dir, out) = (&args[1], &args[2]);
     let mut rows = Vec::new();
     // the reference harness's muscles (opensim_params.json): OpenSim's defaults but for the
-    // time constants of Thelen and Millard
-    let thelen = Thelen::new(ThelenParams::default()).unwrap();
+    // time constants (0.015/0.060 s for all three)
+    let thelen = Thelen::new(ThelenParams {
+        deactivation_time_constant: 0.06,
+        ..ThelenParams::default()
+    })
+    .unwrap();
     let millard = Millard::new(MillardParams {
         activation_time_constant: 0.015,
         deactivation_time_constant: 0.06,

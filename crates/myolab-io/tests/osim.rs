@@ -55,6 +55,7 @@ fn every_reference_osim_file_gives_the_parameters_its_parity_test_uses() {
         };
         let want = ThelenParams {
             pennation_angle_at_optimal: pennation,
+            deactivation_time_constant: 0.06,
             ..ThelenParams::default()
         };
         assert_eq!(m.params, want, "{file}");

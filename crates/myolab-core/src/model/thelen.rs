@@ -54,10 +54,11 @@ pub struct ThelenParams {
 }
 
 impl Default for ThelenParams {
-    /// OpenSim 4.6's values of the curve properties that an `.osim` file may omit, as the
-    /// reference harness recorded them (`shared/reference/opensim_params.json`:
-    /// FmaxTendonStrain 0.04, Flen 1.4; older OpenSim sources default to 0.033 and 1.8), with
-    /// the harness's geometry and time constants.
+    /// OpenSim 4.6's defaults, as its Python package reports them for a new
+    /// `Thelen2003Muscle()`: the `Muscle` geometry (1000 N, 0.1 m, 0.2 m, 10 l_opt/s), τ
+    /// 0.015/0.050 s, and the curve properties recorded by the reference harness
+    /// (`shared/reference/opensim_params.json`: FmaxTendonStrain 0.04, Flen 1.4; older OpenSim
+    /// sources default to 0.033 and 1.8). The reference harness sets τ_deact = 0.060 s.
     fn default() -> Self {
         Self {
             max_isometric_force: 1000.0,
@@ -66,7 +67,7 @@ impl Default for ThelenParams {
             pennation_angle_at_optimal: 0.0,
             max_contraction_velocity: 10.0,
             activation_time_constant: 0.015,
-            deactivation_time_constant: 0.06,
+            deactivation_time_constant: 0.05,
             minimum_activation: 0.01,
             maximum_pennation_angle: default_maximum_pennation_angle(),
             FmaxTendonStrain: 0.04,
