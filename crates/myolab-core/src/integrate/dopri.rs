@@ -118,6 +118,24 @@ impl DormandPrince {
         }
     }
 
+    /// A rejected step of size `h` at `t`: shrink the step (by `factor`, or 5× when the error
+    /// is not finite), or fail when it falls below `h_min`.
+    fn reject(&mut self, t: f64, h: f64, err: f64, factor: f64) -> Result<(), SimError> {
+        self.stats.rejected_steps += 1;
+        self.h = h * if err.is_finite() {
+            factor.min(1.0)
+        } else {
+            0.2
+        };
+        if self.h < self.h_min {
+            return Err(SimError::StepTooSmall {
+                t_s: t,
+                h_min_s: self.h_min,
+            });
+        }
+        Ok(())
+    }
+
     /// The step-size factor after an error norm `err`.
     fn factor(err: f64) -> f64 {
         if err == 0.0 {
@@ -185,18 +203,7 @@ impl DormandPrince {
             self.stats.rhs_evaluations += 6;
             let factor = Self::factor(err);
             if !(err <= 1.0 && err.is_finite() && yn.iter().all(|v| v.is_finite())) {
-                self.stats.rejected_steps += 1;
-                self.h = h * if err.is_finite() {
-                    factor.min(1.0)
-                } else {
-                    0.2
-                };
-                if self.h < self.h_min {
-                    return Err(SimError::StepTooSmall {
-                        t_s: t,
-                        h_min_s: self.h_min,
-                    });
-                }
+                self.reject(t, h, err, factor)?;
                 continue;
             }
             let t_new = if last { t_end } else { t + h };
@@ -277,18 +284,7 @@ impl<const N: usize> Integrator<N> for DormandPrince {
                     self.h = (h * factor).min(self.h_max);
                 }
             } else {
-                self.stats.rejected_steps += 1;
-                self.h = h * if err.is_finite() {
-                    factor.min(1.0)
-                } else {
-                    0.2
-                };
-                if self.h < self.h_min {
-                    return Err(SimError::StepTooSmall {
-                        t_s: t,
-                        h_min_s: self.h_min,
-                    });
-                }
+                self.reject(t, h, err, factor)?;
             }
         }
         check_finite(y, t1)
