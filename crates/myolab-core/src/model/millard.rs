@@ -19,8 +19,9 @@
 //!              (u clamped to [0, 1], a to [minimum_activation, 1])
 //! pennation:   fixed width h = l_opt sin φ_opt,  sin φ = h/l_M,  l_T = L − l_M cos φ
 //! damped balance (fiber_damping β ≥ 0.001):
-//!   (a·f_AL·f_V(ṽ) + f_PE + β·ṽ)·cos φ = f_SE     solved for ṽ (Newton; the left side
-//!   increases with ṽ at least as fast as β cos φ, so the root is unique)
+//!   (a·f_AL·f_V(ṽ) + f_PE + β·ṽ)·cos φ = f_SE     solved for ṽ in the Bézier parameter of
+//!   the f_V segment that holds it (the left side increases with ṽ at least as fast as
+//!   β cos φ, so the root is unique)
 //! undamped balance (β < 0.001, the classic Hill form): ṽ = f_V⁻¹((f_SE/cos φ − f_PE)/(a·f_AL))
 //! clamp:       l_M ≥ l_min = max(min_norm_active_fiber_length·l_opt, h/sin φ_max); at the
 //!              bound a shortening fibre stops (ṽ = 0)
