@@ -2,7 +2,7 @@
 //! (2012), on the virtual population or on the user's recordings; tables, figures, report.
 
 use crate::experiment::{resolve, ConfigError, ModelCfg, ModelKind};
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use myolab_core::model::FourElementParams;
 use myolab_io::atomic::write_string_atomic;
 use myolab_io::recording::Role;
@@ -13,12 +13,12 @@ use myolab_study::bluemel::{
     StudyStats, CONDITIONS, CONFIGURATIONS, RATE_HZ,
 };
 use myolab_study::Runner;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, Clone, Deserialize, Default)]
+#[derive(Debug, Clone, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct StudyConfig {
     /// Base seed of the population, the patterns and the noise (default 1).
@@ -32,7 +32,7 @@ pub struct StudyConfig {
     pub muscles: Vec<MuscleCfg>,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MuscleCfg {
     pub name: char,
@@ -186,8 +186,7 @@ pub fn bluemel_cmd(
 ) -> Result<()> {
     let (cfg, text, dir) = match config {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("{}: cannot read", p.display()))?;
+            let text = crate::read_text(p)?;
             let cfg: StudyConfig = crate::parse_toml(p, &text)?;
             (cfg, text, crate::plan::plan_dir(p))
         }
@@ -196,16 +195,25 @@ pub fn bluemel_cmd(
     let run = || -> Result<()> {
         let started = std::time::Instant::now();
         let design = design(&cfg, &dir)?;
-        std::fs::create_dir_all(out)
-            .with_context(|| format!("{}: cannot create", out.display()))?;
-        let mut runner = Runner::new(out.join("store"), design.base_seed);
+        // the configuration as resolved: defaults filled in, paths from the config's folder
+        let resolved = serde_json::json!({
+            "seed": design.base_seed,
+            "pattern_files": cfg.pattern_files.as_ref().map(|f| f.iter().map(|p| crate::experiment::resolve(&dir, p)).collect::<Vec<_>>()),
+            "muscles": cfg.muscles,
+        });
+        let folder = crate::study_folder(out, "bluemel", &resolved)?;
+        let mut runner = Runner::new(folder.store(), design.base_seed);
         if let Some(n) = threads {
             runner.threads = n.max(1);
         }
         let results = bluemel::run(&design, &runner)?;
+        for w in &results.warnings {
+            eprintln!("warning: {w}");
+        }
         let stats = statistics(&results)?;
         write_outputs(out, &design, &results, &stats)?;
         let seconds = started.elapsed().as_secs_f64();
+        folder.write_run_stats(results.tasks_run, results.tasks_loaded, seconds)?;
         if json {
             let configs: Vec<_> = stats
                 .configurations

@@ -118,10 +118,13 @@ struct Row {
     summary: run::Summary,
 }
 
-pub fn run(out: &Path, json: bool) -> Result<()> {
-    std::fs::create_dir_all(out.join("cat-soleus"))
-        .with_context(|| format!("{}: cannot create", out.display()))?;
-    std::fs::create_dir_all(out.join("stick-insect"))?;
+pub fn run(target: &Path, json: bool) -> Result<()> {
+    let staged = myolab_io::output::StagedDir::begin(target, "demo")?;
+    let out = staged.path();
+    for sub in ["cat-soleus", "stick-insect"] {
+        std::fs::create_dir_all(out.join(sub))
+            .with_context(|| format!("{}: cannot create", out.join(sub).display()))?;
+    }
     let mut rows = Vec::new();
     let simulate = |rel: &str, text: String| -> Result<run::RunOutput> {
         let label = Path::new("demo").join(rel);
@@ -232,6 +235,8 @@ pub fn run(out: &Path, json: bool) -> Result<()> {
     }
     md.push_str("\nFigures: `cat-soleus/overview.svg`, `stick-insect/overview-isometric.svg`, and one `.svg` per trace.\n");
     write_string_atomic(&out.join("index.md"), &md)?;
+    staged.commit()?;
+    let out = target;
     if json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {

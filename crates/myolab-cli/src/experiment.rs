@@ -208,6 +208,9 @@ pub enum IntegratorCfg {
         atol: f64,
         #[serde(default)]
         max_step_s: Option<f64>,
+        /// Accepted steps before the run is stopped (default 1e7, docs/reliability.md).
+        #[serde(default)]
+        max_steps: Option<u64>,
     },
     Sdirk2 {
         step_s: f64,
@@ -354,6 +357,8 @@ pub struct Inputs {
     pub excitation: Option<Excitation>,
     pub activation: ActivationSignal,
     pub boundary: Boundary,
+    /// Things the user should know that do not stop the run.
+    pub warnings: Vec<String>,
 }
 
 pub fn resolve(base: &Path, p: &Path) -> PathBuf {
@@ -365,10 +370,29 @@ pub fn resolve(base: &Path, p: &Path) -> PathBuf {
 }
 
 impl Experiment {
+    /// Every file the experiment reads besides itself, resolved from `dir`.
+    pub fn input_paths(&self, dir: &Path) -> Vec<PathBuf> {
+        let mut v = Vec::new();
+        if let Some(StimulusCfg::File { path, .. }) = &self.stimulus {
+            v.push(resolve(dir, path));
+        }
+        if let ActivationCfg::Prescribed { path, .. } = &self.activation {
+            v.push(resolve(dir, path));
+        }
+        if let BoundaryCfg::LengthControlled {
+            length: LengthCfg::File { path, .. } | LengthCfg::Protocol { path, .. },
+        } = &self.boundary
+        {
+            v.push(resolve(dir, path));
+        }
+        v
+    }
+
     /// Build stimulus, activation and boundary. `dir` is the experiment file's directory;
     /// `force_unit_is_newton` converts the lever threshold to the model's unit.
     pub fn inputs(&self, dir: &Path, force_unit_is_newton: bool) -> anyhow::Result<Inputs> {
         let grid = 1.0 / self.output_rate_hz;
+        let mut warnings = Vec::new();
         let spikes = match &self.stimulus {
             None => None,
             Some(s) => Some(match s {
@@ -423,6 +447,7 @@ impl Experiment {
                 // output rate a 1 ms pulse must stay 1 ms (the activation would otherwise
                 // depend on the output rate)
                 let width = w.unwrap_or(1e-3);
+                Excitation::check_pulse_width(t, width).map_err(cfg("stimulus"))?;
                 let grid = grid.min(width);
                 Some(Excitation::from_spikes(t, width, grid).map_err(cfg("stimulus"))?)
             }
@@ -538,6 +563,15 @@ impl Experiment {
                 LengthCfg::File { path, column } => {
                     let p = resolve(dir, path);
                     let (t, l) = read_channel(&p, Role::Length, column.as_deref())?;
+                    if let Some(&end) = t.last() {
+                        if end < self.duration_s {
+                            warnings.push(format!(
+                                "{}: the length recording ends at {end} s, before the run's {} s: its last length is held",
+                                p.display(),
+                                self.duration_s
+                            ));
+                        }
+                    }
                     LengthProgram::sampled(t, l)
                         .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
                 }
@@ -591,6 +625,7 @@ impl Experiment {
             excitation,
             activation,
             boundary,
+            warnings,
         })
     }
 }
@@ -631,12 +666,19 @@ pub fn read_stimulus_file(path: &Path, trial: Option<&str>) -> anyhow::Result<Ve
     let is_recording = match myolab_io::open::detect(path)? {
         Format::AuroraDdf | Format::OpensimStorage => true,
         Format::Csv => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-            let header = text
-                .lines()
-                .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
-                .unwrap_or("");
+            // only the header is read here (streamed, with the readers' line limit): a
+            // stimulus "file" may be anything, /dev/zero included
+            let file =
+                std::fs::File::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            let mut lines =
+                myolab_io::csvline::LineReader::new(std::io::BufReader::new(file), path);
+            let mut header = String::new();
+            while let Some(l) = lines.next_line()? {
+                if !l.trim().is_empty() && !l.trim_start().starts_with('#') {
+                    header = l.to_string();
+                    break;
+                }
+            }
             header
                 .split([',', '\t', ';'])
                 .filter(|f| !f.trim().eq_ignore_ascii_case("trial"))

@@ -5,8 +5,76 @@
 //! lines, which is how experiment files are written. A key set inside an inline table or
 //! through a dotted key is reported at its table's header line instead.
 
-/// 1-based line of `key` in table `table` (dotted, e.g. `model.parameters`; "" for the root).
+/// 1-based line of `key` in table `table` (dotted, e.g. `model.parameters`; "" for the
+/// root). A last component that is a number names an element of an array of tables:
+/// `predict.2` is the third `[[predict]]`, `fit.parameter.1` the second element of
+/// `[[fit.parameter]]` or of an inline `parameter = [ {…}, {…} ]` in `[fit]` (found by its
+/// braces, one element a line as plans are written).
 pub fn key_line(text: &str, table: &str, key: &str) -> Option<usize> {
+    if let Some((base, index)) = table
+        .rsplit_once('.')
+        .and_then(|(b, i)| Some((b, i.parse::<usize>().ok()?)))
+    {
+        if let Some(l) = array_key_line(text, base, index, key) {
+            return Some(l);
+        }
+        let (parent, name) = base.rsplit_once('.').unwrap_or(("", base));
+        if let Some(start) = plain_key_line(text, parent, name) {
+            let mut n = 0;
+            for (i, l) in text.lines().enumerate().skip(start - 1) {
+                let after = if i + 1 == start {
+                    l.split_once('=').map_or("", |x| x.1)
+                } else {
+                    l
+                };
+                for _ in after.matches('{') {
+                    if n == index {
+                        return Some(i + 1);
+                    }
+                    n += 1;
+                }
+                if after.contains(']') && !after.contains('[') && i + 1 > start {
+                    break;
+                }
+            }
+            return Some(start);
+        }
+    }
+    plain_key_line(text, table, key)
+}
+
+/// The line of `key` in the `index`-th `[[base]]` table (its header line if the key is not
+/// there), or `None` when there are not that many.
+fn array_key_line(text: &str, base: &str, index: usize, key: &str) -> Option<usize> {
+    let mut seen = 0usize;
+    let mut inside: Option<usize> = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.starts_with('[') {
+            if inside.is_some() {
+                return inside;
+            }
+            let name = line.trim_start_matches('[').split(']').next().unwrap_or("").trim();
+            if line.starts_with("[[") && name == base {
+                if seen == index {
+                    inside = Some(i + 1);
+                }
+                seen += 1;
+            }
+            continue;
+        }
+        if inside.is_some() {
+            if let Some((k, _)) = line.split_once('=') {
+                if k.trim().trim_matches('"') == key {
+                    return Some(i + 1);
+                }
+            }
+        }
+    }
+    inside
+}
+
+fn plain_key_line(text: &str, table: &str, key: &str) -> Option<usize> {
     let mut current = String::new();
     let mut header_line = None;
     for (i, raw) in text.lines().enumerate() {
@@ -115,5 +183,16 @@ mod tests {
         assert_eq!(key_line(doc, "activation", "tau_s"), Some(7));
         assert_eq!(key_line(doc, "activation", "scaling"), Some(6));
         assert_eq!(key_line(doc, "boundary", "x"), None);
+    }
+
+    #[test]
+    fn finds_elements_of_arrays_of_tables() {
+        let doc = "[fit]\nparameter = [\n  { name = \"a\" },\n  { name = \"b\" },\n]\n[[fit.window]]\ntrial = \"x\"\n[[fit.window]]\ntrial = \"y\"\nevery = 0\n[[predict]]\ntrial = \"z\"\n";
+        assert_eq!(key_line(doc, "fit.parameter.0", "name"), Some(3));
+        assert_eq!(key_line(doc, "fit.parameter.1", "name"), Some(4));
+        assert_eq!(key_line(doc, "fit.window.1", "every"), Some(10));
+        assert_eq!(key_line(doc, "fit.window.1", "weight"), Some(8));
+        assert_eq!(key_line(doc, "fit.window.0", "trial"), Some(7));
+        assert_eq!(key_line(doc, "predict.0", "trial"), Some(12));
     }
 }

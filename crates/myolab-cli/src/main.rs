@@ -113,7 +113,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         #[command(flatten)]
-        select: recordings_cmd::Selection,
+        select: recordings_cmd::Columns,
         #[arg(long)]
         json: bool,
     },
@@ -168,11 +168,31 @@ enum StudyKind {
 }
 
 fn main() {
+    quiet_on_closed_stdout();
     let cli = Cli::parse();
     if let Err(e) = dispatch(cli) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }
+}
+
+/// `myolab models | head -1`: when the reader of standard output goes away, the next print
+/// fails; that ends the program quietly (status 0) instead of with a panic message. Every
+/// other panic keeps the default report.
+fn quiet_on_closed_stdout() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if payload.starts_with("failed printing to stdout") && payload.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default(info);
+    }));
 }
 
 fn dispatch(cli: Cli) -> Result<()> {
@@ -245,10 +265,42 @@ fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
+/// Largest configuration file (experiment, plan, study configuration, column map) read.
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// Read a configuration file as text: at most [`MAX_CONFIG_BYTES`] (so `/dev/zero` is an
+/// error, not an exhausted memory), UTF-8, a byte-order mark dropped.
+pub fn read_text(path: &Path) -> Result<String> {
+    use std::io::Read;
+    let file =
+        std::fs::File::open(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_CONFIG_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    if bytes.len() as u64 > MAX_CONFIG_BYTES {
+        anyhow::bail!(
+            "{}: larger than {} MiB: not a configuration file",
+            path.display(),
+            MAX_CONFIG_BYTES >> 20
+        );
+    }
+    let mut text = String::from_utf8(bytes).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: not UTF-8 text (byte {})",
+            path.display(),
+            e.utf8_error().valid_up_to() + 1
+        )
+    })?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..3);
+    }
+    Ok(text)
+}
+
 /// Read and parse an experiment file; errors name the file and line.
 pub fn load_experiment(path: &Path) -> Result<(experiment::Experiment, String)> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = crate::read_text(path)?;
     let exp = parse_experiment(path, &text)?;
     Ok((exp, text))
 }
@@ -274,7 +326,8 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// Turn a [`experiment::ConfigError`] inside `e` into `file:line: [table] key: message`.
+/// Turn a [`experiment::ConfigError`] inside `e` into `file:line: [table] key: message`;
+/// any other error gets the file's name in front, unless it names it already.
 pub fn locate_error(path: &Path, text: &str, e: anyhow::Error) -> anyhow::Error {
     match e.downcast_ref::<experiment::ConfigError>() {
         Some(c) => {
@@ -292,14 +345,46 @@ pub fn locate_error(path: &Path, text: &str, e: anyhow::Error) -> anyhow::Error 
             };
             anyhow::anyhow!("{}:{line} {table}{key}{}", path.display(), c.message)
         }
-        None => e,
+        None => {
+            // a run-time error (no equilibrium, a non-finite state, a failed Newton
+            // iteration) still names the file that set the run up
+            let shown = path.display().to_string();
+            if format!("{e:#}").contains(&shown) {
+                e
+            } else {
+                e.context(shown)
+            }
+        }
     }
+}
+
+/// Claim a study's output folder (manifest and lock, `myolab_study::StudyFolder`) and tell
+/// the user what the claim found.
+pub fn study_folder(
+    out: &Path,
+    study: &str,
+    resolved: &serde_json::Value,
+) -> Result<myolab_study::StudyFolder> {
+    let folder = myolab_study::StudyFolder::claim(out, study, resolved)?;
+    for w in &folder.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(folder)
 }
 
 fn simulate_cmd(path: &Path, out: &Path, plot_path: Option<&Path>, json: bool) -> Result<()> {
     let (exp, text) = load_experiment(path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
+    myolab_io::output::Outputs::new()
+        .reads("experiment", path)
+        .reads_all("experiment's input", &exp.input_paths(dir))
+        .file("--out", out)
+        .maybe_file("--plot", plot_path)
+        .check()?;
     let result = run::run_experiment(&exp, dir).map_err(|e| locate_error(path, &text, e))?;
+    for w in &result.warnings {
+        eprintln!("warning: {w}");
+    }
     myolab_io::trace_csv::write_trace_csv(out, &result.sim.trace)?;
     if let Some(p) = plot_path {
         let fig = plot::trace_figure(&result.summary.name, &result.sim.trace, &result.spikes);

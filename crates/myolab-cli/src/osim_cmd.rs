@@ -100,6 +100,11 @@ fn interpolate(pts: &[(f64, f64)], t: f64) -> f64 {
 }
 
 pub fn osim_cmd(a: &OsimArgs) -> Result<()> {
+    myolab_io::output::Outputs::new()
+        .reads("model", &a.model)
+        .file("--out", &a.out)
+        .maybe_file("--plot", a.plot.as_deref())
+        .check()?;
     let read = read_any(&a.model, a.muscle.as_deref())?;
     let (muscle, parameters, adjustments): (
         Box<dyn OpenSimMuscle>,

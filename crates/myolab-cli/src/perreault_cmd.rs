@@ -2,7 +2,7 @@
 //! Huxley virtual muscle; tables, figures, report.
 
 use crate::experiment::ConfigError;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use myolab_core::model::huxley::HuxleyParams;
 use myolab_io::atomic::write_string_atomic;
 use myolab_report::bars::{BarChart, Bars};
@@ -49,8 +49,7 @@ pub fn perreault_cmd(
 ) -> Result<()> {
     let (cfg, text) = match config {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("{}: cannot read", p.display()))?;
+            let text = crate::read_text(p)?;
             (crate::parse_toml::<PerreaultConfig>(p, &text)?, text)
         }
         None => (PerreaultConfig::default(), String::new()),
@@ -74,9 +73,14 @@ pub fn perreault_cmd(
         if threshold.is_nan() || threshold <= 0.0 {
             bail!("threshold_percent {threshold}: must be positive");
         }
-        std::fs::create_dir_all(out)
-            .with_context(|| format!("{}: cannot create", out.display()))?;
-        let mut runner = Runner::new(out.join("store"), seed);
+        let resolved = serde_json::json!({
+            "seed": seed,
+            "perturbation_seed": cfg.perturbation_seed.unwrap_or(1),
+            "threshold_percent": threshold,
+            "muscle": muscle,
+        });
+        let folder = crate::study_folder(out, "perreault", &resolved)?;
+        let mut runner = Runner::new(folder.store(), seed);
         if let Some(n) = threads {
             runner.threads = n.max(1);
         }
@@ -86,9 +90,13 @@ pub fn perreault_cmd(
             &runner,
             threshold,
         )?;
+        for w in &r.warnings {
+            eprintln!("warning: {w}");
+        }
         let slopes = velocity_slopes(&r);
         write_perreault(out, &r, &slopes)?;
         let seconds = started.elapsed().as_secs_f64();
+        folder.write_run_stats(r.tasks_run, r.tasks_loaded, seconds)?;
         let accepted = r.screening.iter().filter(|s| s.accepted).count();
         if json {
             let errors: Vec<_> = r

@@ -214,12 +214,18 @@ pub fn two_element(cfg: &ModelCfg) -> Result<TwoElement> {
 }
 
 impl Plan {
+    /// The [[trial]] named `name`, which the key `key` of `table` refers to.
     pub fn trial_cfg(&self, name: &str, table: &str) -> Result<&TrialCfg> {
+        self.trial_ref(name, table, "trial")
+    }
+
+    /// As [`Self::trial_cfg`], for a reference held by another key (`activation`).
+    pub fn trial_ref(&self, name: &str, table: &str, key: &str) -> Result<&TrialCfg> {
         self.trials.iter().find(|t| t.name == name).ok_or_else(|| {
             let known: Vec<_> = self.trials.iter().map(|t| t.name.as_str()).collect();
             ConfigError {
                 table: table.into(),
-                key: "trial".into(),
+                key: key.into(),
                 message: format!(
                     "trial `{name}` is not among the [[trial]] tables (known: {})",
                     known.join(", ")
@@ -229,13 +235,34 @@ impl Plan {
         })
     }
 
+    /// Every recording the plan reads, resolved from `dir`.
+    pub fn input_paths(&self, dir: &Path) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = self
+            .trials
+            .iter()
+            .filter_map(|t| t.file.as_ref().or(self.recordings.file.as_ref()))
+            .map(|f| crate::experiment::resolve(dir, f))
+            .collect();
+        if let Some(f) = &self.recordings.file {
+            v.push(crate::experiment::resolve(dir, f));
+        }
+        v.sort();
+        v.dedup();
+        v
+    }
+
     /// Read every [[trial]] once.
     pub fn load_trials(&self, dir: &Path) -> Result<BTreeMap<String, TrialData>> {
         let mut out = BTreeMap::new();
         let mut warned = std::collections::BTreeSet::new();
-        for t in &self.trials {
+        for (i, t) in self.trials.iter().enumerate() {
             if out.contains_key(&t.name) {
-                bail!("[[trial]] `{}` is given twice", t.name);
+                return Err(ConfigError {
+                    table: format!("trial.{i}"),
+                    key: "name".into(),
+                    message: format!("[[trial]] `{}` is given twice", t.name),
+                }
+                .into());
             }
             let file = t
                 .file
@@ -305,9 +332,23 @@ impl Plan {
         base: TwoElementParams,
         data: &BTreeMap<String, TrialData>,
     ) -> Result<HillFit> {
-        let mut free = Vec::new();
+        let mut free: Vec<FreeParameter> = Vec::new();
         for (i, p) in fit.parameters.iter().enumerate() {
             let table = format!("fit.parameter.{i}");
+            let err = |key: &str, message: String| -> anyhow::Error {
+                ConfigError {
+                    table: table.clone(),
+                    key: key.into(),
+                    message,
+                }
+                .into()
+            };
+            if free.iter().any(|f| f.name == p.name) {
+                return Err(err(
+                    "name",
+                    format!("parameter `{}` is listed twice in [fit]", p.name),
+                ));
+            }
             if !HillFit::knows(&p.name) {
                 return Err(ConfigError {
                     table,
@@ -329,12 +370,31 @@ impl Plan {
                 (Some(lo), Some(hi), false) if lo < hi => Bound::Interval(lo, hi),
                 (None, None, true) => Bound::Positive,
                 (None, None, false) => Bound::Free,
-                _ => bail!(
-                    "[[fit.parameter]] `{}`: give `min` and `max` (min < max), or `positive = true`, or neither",
-                    p.name
-                ),
+                _ => {
+                    return Err(err(
+                        if p.min.is_some() { "min" } else { "max" },
+                        format!(
+                            "parameter `{}`: give `min` and `max` (min < max), or `positive = true`, or neither",
+                            p.name
+                        ),
+                    ))
+                }
             };
             let initial = p.initial.unwrap_or(current);
+            let inside = match bound {
+                Bound::Interval(lo, hi) => initial > lo && initial < hi,
+                Bound::Positive => initial > 0.0,
+                _ => initial.is_finite(),
+            };
+            if !(inside && initial.is_finite()) {
+                return Err(err(
+                    if p.initial.is_some() { "initial" } else { "name" },
+                    format!(
+                        "parameter `{}`: start value {initial} is not inside its bounds {bound:?}",
+                        p.name
+                    ),
+                ));
+            }
             free.push(FreeParameter {
                 name: p.name.clone(),
                 bound,
@@ -347,21 +407,37 @@ impl Plan {
             let table = format!("fit.window.{i}");
             self.trial_cfg(&w.trial, &table)?;
             let d = &data[&w.trial];
-            let every = w.every.unwrap_or(1).max(1);
+            let every = match w.every {
+                None => 1,
+                Some(0) => {
+                    return Err(ConfigError {
+                        table,
+                        key: "every".into(),
+                        message: "`every` = 0: use every n-th sample with n >= 1".into(),
+                    }
+                    .into())
+                }
+                Some(n) => n,
+            };
             let idx: Vec<usize> = (0..d.time_s.len())
                 .filter(|&k| d.time_s[k] >= w.start_s && d.time_s[k] <= w.end_s)
                 .step_by(every)
                 .collect();
             if idx.len() < 2 {
-                bail!(
-                    "[[fit.window]] {} (trial `{}`): fewer than 2 samples between {} s and {} s (the recording spans {} to {} s)",
-                    i + 1,
-                    w.trial,
-                    w.start_s,
-                    w.end_s,
-                    d.time_s[0],
-                    d.time_s[d.time_s.len() - 1]
-                );
+                return Err(ConfigError {
+                    table,
+                    key: "start_s".into(),
+                    message: format!(
+                        "window {} (trial `{}`): fewer than 2 samples between {} s and {} s (the recording spans {} to {} s)",
+                        i + 1,
+                        w.trial,
+                        w.start_s,
+                        w.end_s,
+                        d.time_s[0],
+                        d.time_s[d.time_s.len() - 1]
+                    ),
+                }
+                .into());
             }
             let name = format!("{} {}-{} s", w.trial, w.start_s, w.end_s);
             let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();

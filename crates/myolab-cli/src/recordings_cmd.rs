@@ -1,17 +1,24 @@
 //! `myolab inspect` and `myolab import`.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use myolab_io::csv_source::ColumnMap;
 use myolab_io::open::{import, inspect, open};
 use std::path::{Path, PathBuf};
 
-/// Which channels to read: `--trial`, `--columns MAP.toml`, `--column role=header`,
-/// `--unit role=unit` (later options override the file).
+/// Which channels to read: `--trial` and the column options ([`Columns`]).
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct Selection {
     /// Trial to read in a file holding several (e.g. 43 for columns F43/L43).
     #[arg(long)]
     pub trial: Option<String>,
+    #[command(flatten)]
+    pub columns: Columns,
+}
+
+/// `--columns MAP.toml`, `--column role=header`, `--unit role=unit` (later options
+/// override the file). `screen` takes these without `--trial`, which there names a file.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct Columns {
     /// Column map file (TOML: trial, [columns] role = "header", [units] role = "unit").
     #[arg(long = "columns", value_name = "MAP.toml")]
     pub map_file: Option<PathBuf>,
@@ -25,17 +32,27 @@ pub struct Selection {
 
 impl Selection {
     pub fn map(&self) -> Result<ColumnMap> {
+        let mut map = self.columns.map()?;
+        if self.trial.is_some() {
+            map.trial = self.trial.clone();
+        }
+        Ok(map)
+    }
+
+    pub fn map_file(&self) -> Option<&Path> {
+        self.columns.map_file.as_deref()
+    }
+}
+
+impl Columns {
+    pub fn map(&self) -> Result<ColumnMap> {
         let mut map = match &self.map_file {
             Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .with_context(|| format!("{}: cannot read", p.display()))?;
+                let text = crate::read_text(p)?;
                 crate::parse_toml::<ColumnMap>(p, &text)?
             }
             None => ColumnMap::default(),
         };
-        if self.trial.is_some() {
-            map.trial = self.trial.clone();
-        }
         for (opt, list, target) in [
             ("--column", &self.column, &mut map.columns),
             ("--unit", &self.unit, &mut map.units),
@@ -106,6 +123,11 @@ pub fn inspect_cmd(file: &Path, sel: &Selection, json: bool) -> Result<()> {
 }
 
 pub fn import_cmd(file: &Path, out: &Path, sel: &Selection, json: bool) -> Result<()> {
+    myolab_io::output::Outputs::new()
+        .reads("recording", file)
+        .maybe_reads("--columns", sel.map_file())
+        .file("--out", out)
+        .check()?;
     let r = import(file, &sel.map()?, out)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&r)?);

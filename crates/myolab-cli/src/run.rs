@@ -27,6 +27,7 @@ pub fn default_integrator(kind: ModelKind) -> IntegratorCfg {
 /// Everything a run produced.
 pub struct RunOutput {
     pub sim: Simulated,
+    pub warnings: Vec<String>,
     pub spikes: Vec<f64>,
     pub summary: Summary,
 }
@@ -58,7 +59,7 @@ fn integrate_with<const N: usize, M: MuscleModel<N>>(
         p: &Protocol<'_>,
     ) -> Result<Simulated> {
         simulate(m, &mut i, p).map_err(|e| match e {
-            myolab_core::SimError::Param(pe) => param_to_config("", pe),
+            myolab_core::SimError::Param(pe) => param_to_config(table_of(pe.field), pe),
             other => other.into(),
         })
     }
@@ -70,19 +71,28 @@ fn integrate_with<const N: usize, M: MuscleModel<N>>(
             rtol,
             atol,
             max_step_s,
+            max_steps,
         } => {
             let h = max_step_s.unwrap_or(1.0 / proto.output_rate_hz);
-            go(
-                m,
-                DormandPrince::new(rtol, atol, h).map_err(c("integrator"))?,
-                proto,
-            )
+            let mut dp = DormandPrince::new(rtol, atol, h).map_err(c("integrator"))?;
+            if let Some(n) = max_steps {
+                dp = dp.with_max_steps(n).map_err(c("integrator"))?;
+            }
+            go(m, dp, proto)
         }
         IntegratorCfg::Sdirk2 { step_s, newton_tol } => go(
             m,
             Sdirk2::new(step_s, newton_tol).map_err(c("integrator"))?,
             proto,
         ),
+    }
+}
+
+/// The experiment-file table of a parameter that the simulation driver checks.
+fn table_of(field: &str) -> &'static str {
+    match field {
+        "step_s" | "max_steps" | "max_step_s" => "integrator",
+        _ => "",
     }
 }
 
@@ -96,22 +106,70 @@ fn param_to_config(table: &str, e: ParamError) -> anyhow::Error {
     .into()
 }
 
+/// What the built inputs must satisfy for the model they drive: the two-element model is
+/// defined for activations in [0, 1] (a fraction of F_max, Perreault et al.); an isotonic
+/// threshold above F_max would never let the lever yield (the run would be isometric).
+fn check_domain(exp: &Experiment, model: &BuiltModel, inputs: &crate::experiment::Inputs) -> Result<()> {
+    use crate::experiment::{ActivationCfg, ConfigError};
+    if let BuiltModel::Two(_) = model {
+        let top = inputs.activation.max_until(exp.duration_s);
+        if top > 1.0 + 1e-12 {
+            let key = match exp.activation {
+                ActivationCfg::Constant { .. } => "value",
+                ActivationCfg::Prescribed { .. } => "path",
+                ActivationCfg::LowPass { .. } | ActivationCfg::FirstOrder { .. } => "scaling",
+            };
+            return Err(ConfigError {
+                table: "activation".into(),
+                key: key.into(),
+                message: format!(
+                    "the activation reaches {top}: the two_element model is defined for activations in [0, 1]"
+                ),
+            }
+            .into());
+        }
+    }
+    if let myolab_core::boundary::Boundary::Isotonic(lever) = &inputs.boundary {
+        let (f_max, unit) = match model {
+            BuiltModel::Two(m) => (m.params().f_max_n, "N"),
+            BuiltModel::Four(m) => (m.params().f_max_mn, "mN"),
+            BuiltModel::FourMassless(m) => (m.0.params().f_max_mn, "mN"),
+        };
+        if lever.threshold_force > f_max {
+            return Err(ConfigError {
+                table: "boundary".into(),
+                key: "threshold_force_mn".into(),
+                message: format!(
+                    "the lever threshold {} {unit} is above the muscle's F_max ({f_max} {unit}): the lever would never yield",
+                    lever.threshold_force
+                ),
+            }
+            .into());
+        }
+    }
+    Ok(())
+}
+
 /// Parse, build and run an experiment held in `text`; `dir` resolves relative paths.
 pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
-    for (key, v) in [
-        ("duration_s", exp.duration_s),
-        ("output_rate_hz", exp.output_rate_hz),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(param_to_config(
-                "",
-                ParamError::new(key, v, "must be finite and > 0"),
-            ));
+    // sizes before anything is built (the same checks as the driver's, made early so that
+    // no stimulus or perturbation of an impossible run is generated)
+    myolab_core::limits::output_samples(exp.duration_s, exp.output_rate_hz)
+        .map_err(|e| param_to_config("", e))?;
+    let icfg = exp
+        .integrator
+        .clone()
+        .unwrap_or_else(|| default_integrator(exp.model.kind));
+    if let IntegratorCfg::Rk4 { step_s } | IntegratorCfg::Heun { step_s } | IntegratorCfg::Sdirk2 { step_s, .. } = icfg {
+        if step_s.is_finite() && step_s > 0.0 {
+            myolab_core::limits::fixed_steps(exp.duration_s, step_s)
+                .map_err(|e| param_to_config("integrator", e))?;
         }
     }
     let model = exp.model.build()?;
     let newton = matches!(model, BuiltModel::Two(_));
     let inputs = exp.inputs(dir, newton)?;
+    check_domain(exp, &model, &inputs)?;
     let proto = Protocol {
         activation: &inputs.activation,
         excitation: inputs.excitation.as_ref(),
@@ -119,10 +177,6 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
         duration_s: exp.duration_s,
         output_rate_hz: exp.output_rate_hz,
     };
-    let icfg = exp
-        .integrator
-        .clone()
-        .unwrap_or_else(|| default_integrator(exp.model.kind));
     let sim = match &model {
         BuiltModel::Two(m) => integrate_with(m, &icfg, &proto)?,
         BuiltModel::Four(m) => integrate_with(m, &icfg, &proto)?,
@@ -160,6 +214,7 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
         lever_switches_s: sim.lever_switches_s.clone(),
     };
     Ok(RunOutput {
+        warnings: inputs.warnings.clone(),
         spikes: inputs
             .spikes
             .map(|s| s.times_s().to_vec())

@@ -3,7 +3,7 @@
 //! matched, within a percent-RMS threshold, by a combination of the responses to constant
 //! stimulation at 10, 20 and 30 Hz under the same length perturbation.)
 
-use crate::recordings_cmd::Selection;
+use crate::recordings_cmd::Columns;
 use anyhow::{anyhow, bail, Context, Result};
 use myolab_core::metrics::percent_rms;
 use myolab_fit::nnls::nnls;
@@ -20,7 +20,7 @@ struct Force {
     unit: String,
 }
 
-fn read_force(path: &Path, sel: &Selection) -> Result<Force> {
+fn read_force(path: &Path, sel: &Columns) -> Result<Force> {
     let rec = myolab_io::open::read_recording(path, &sel.map()?)?;
     let (info, f) = rec
         .channel(Role::Force)
@@ -164,7 +164,7 @@ pub fn screen_cmd(
     trial: Option<&Path>,
     trials_dir: Option<&Path>,
     threshold: f64,
-    sel: &Selection,
+    sel: &Columns,
     out: Option<&Path>,
     json: bool,
 ) -> Result<()> {
@@ -193,6 +193,11 @@ pub fn screen_cmd(
     if paths.is_empty() {
         bail!("give --trial FILE or --trials FOLDER");
     }
+    myolab_io::output::Outputs::new()
+        .reads_all("--reference", references)
+        .reads_all("trial", &paths)
+        .maybe_file("--out", out)
+        .check()?;
     let results: Vec<Screened> = paths
         .iter()
         .map(|p| screen_one(&refs, &read_force(p, sel)?, threshold))

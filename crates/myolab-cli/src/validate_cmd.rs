@@ -1,13 +1,14 @@
 //! `myolab fit` and `myolab validate`: the cat-soleus method on recordings.
 
 use crate::plan::{self, ActivationSource, Plan, TrialData};
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use myolab_core::activation::ActivationSignal;
 use myolab_core::metrics;
 use myolab_core::model::{TwoElement, TwoElementParams};
 use myolab_fit::hill::HillFitted;
 use myolab_fit::Options;
 use myolab_io::atomic::write_string_atomic;
+use myolab_io::output::{Outputs, StagedDir};
 use myolab_report::{Figure, Panel, Series};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -61,8 +62,7 @@ pub struct FittedModel {
 }
 
 pub fn load_plan(path: &Path) -> Result<(Plan, String)> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = crate::read_text(path)?;
     let plan: Plan = crate::parse_toml(path, &text)?;
     Ok((plan, text))
 }
@@ -233,23 +233,39 @@ fn print_report(r: &FitReport) {
 pub fn fit_cmd(path: &Path, out: &Path, json: bool, plot_dir: Option<&Path>) -> Result<()> {
     let (plan, text) = load_plan(path)?;
     let dir = plan::plan_dir(path);
+    let mut outputs = Outputs::new()
+        .reads("plan", path)
+        .reads_all("plan's recording", &plan.input_paths(&dir))
+        .file("--out", out);
+    if let Some(pd) = plot_dir {
+        outputs = outputs.dir("--plot", pd);
+    }
+    outputs.check()?;
     let run = || -> Result<()> {
         let data = plan.load_trials(&dir)?;
         let (m, offset, report) = fit_plan(&plan, &data)?;
-        write_string_atomic(out, &fitted_toml(&m, offset, &report, path)?)?;
-        if let Some(pd) = plot_dir {
-            std::fs::create_dir_all(pd)
-                .with_context(|| format!("{}: cannot create", pd.display()))?;
-            for w in plan.fit.as_ref().expect("fitted").windows.iter() {
-                let d = &data[&w.trial];
-                let file = pd.join(format!("fit-{}.svg", sanitize(&w.trial)));
-                if file.exists() {
-                    continue; // one figure per trial
+        // every output is made before any is put in place
+        let staged = match plot_dir {
+            Some(pd) => {
+                let staged = StagedDir::begin(pd, "fit --plot")?;
+                let mut drawn = std::collections::BTreeSet::new();
+                for w in plan.fit.as_ref().expect("fitted").windows.iter() {
+                    if !drawn.insert(w.trial.clone()) {
+                        continue; // one figure per trial
+                    }
+                    let d = &data[&w.trial];
+                    let file = staged.path().join(format!("fit-{}.svg", sanitize(&w.trial)));
+                    let pred = fitted_curve(&plan, &m, offset, d)?;
+                    let fig = trial_figure(&format!("{}: fitted model", w.trial), d, &pred, None);
+                    write_string_atomic(&file, &fig.to_svg())?;
                 }
-                let pred = fitted_curve(&plan, &m, offset, d)?;
-                let fig = trial_figure(&format!("{}: fitted model", w.trial), d, &pred, None);
-                write_string_atomic(&file, &fig.to_svg())?;
+                Some(staged)
             }
+            None => None,
+        };
+        write_string_atomic(out, &fitted_toml(&m, offset, &report, path)?)?;
+        if let Some(s) = staged {
+            s.commit()?;
         }
         if json {
             println!("{}", serde_json::to_string_pretty(&report)?);
@@ -344,28 +360,45 @@ pub struct Validation {
     pub trials: Vec<TrialScore>,
 }
 
-pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bool) -> Result<()> {
+pub fn validate_cmd(
+    path: &Path,
+    target: &Path,
+    model_file: Option<&Path>,
+    json: bool,
+) -> Result<()> {
     let (plan, text) = load_plan(path)?;
     let dir = plan::plan_dir(path);
+    Outputs::new()
+        .reads("plan", path)
+        .reads_all("plan's recording", &plan.input_paths(&dir))
+        .maybe_reads("--model", model_file)
+        .dir("--out", target)
+        .check()?;
     let run = || -> Result<()> {
         if plan.predictions.is_empty() {
             bail!("the plan has no [[predict]] tables");
         }
         let data = plan.load_trials(&dir)?;
-        std::fs::create_dir_all(out)
-            .with_context(|| format!("{}: cannot create", out.display()))?;
+        // built beside the target, put in place only when everything is written
+        let staged = StagedDir::begin(target, "validate")?;
+        let out = staged.path();
         let (m, offset, fit, model_desc) = if let Some(mf) = model_file {
             let (m, offset) = load_fitted(mf)?;
             (m, offset, None, mf.display().to_string())
         } else if plan.fit.is_some() {
             let (m, offset, report) = fit_plan(&plan, &data)?;
-            let fitted = out.join("fitted.toml");
-            write_string_atomic(&fitted, &fitted_toml(&m, offset, &report, path)?)?;
+            write_string_atomic(
+                &out.join("fitted.toml"),
+                &fitted_toml(&m, offset, &report, path)?,
+            )?;
             (
                 m,
                 offset,
                 Some(report),
-                format!("fitted by the plan's [fit] ({})", fitted.display()),
+                format!(
+                    "fitted by the plan's [fit] ({})",
+                    target.join("fitted.toml").display()
+                ),
             )
         } else {
             let m = plan::two_element(&plan.model)?;
@@ -384,7 +417,7 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
             let d = &data[&p.trial];
             let (act, label, floor, clipped) = match &p.activation {
                 ActivationSource::Invert(src) => {
-                    plan.trial_cfg(src, &table)?;
+                    plan.trial_ref(src, &table, "activation")?;
                     if !inverted.contains_key(src) {
                         let inv = plan::invert(
                             &m,
@@ -426,10 +459,17 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
                 .filter(|&k| d.time_s[k] >= lo && d.time_s[k] <= hi)
                 .collect();
             if idx.len() < 2 {
-                bail!(
-                    "[[predict]] `{}`: fewer than 2 samples in its scoring window",
-                    p.trial
-                );
+                return Err(crate::experiment::ConfigError {
+                    table: table.clone(),
+                    key: if p.start_s.is_some() { "start_s" } else { "end_s" }.into(),
+                    message: format!(
+                        "[[predict]] `{}`: fewer than 2 samples in its scoring window (the recording spans {} to {} s)",
+                        p.trial,
+                        d.time_s[0],
+                        d.time_s[d.time_s.len() - 1]
+                    ),
+                }
+                .into());
             }
             let meas: Vec<f64> = idx.iter().map(|&k| d.force_n[k]).collect();
             let model: Vec<f64> = idx.iter().map(|&k| pred[k]).collect();
@@ -479,6 +519,8 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
             &out.join("validation.json"),
             &serde_json::to_string_pretty(&v)?,
         )?;
+        staged.commit()?;
+        let out = target;
         if json {
             println!("{}", serde_json::to_string_pretty(&v)?);
         } else {
@@ -500,19 +542,12 @@ pub fn validate_cmd(path: &Path, out: &Path, model_file: Option<&Path>, json: bo
 
 /// Errors of a plan name the plan: by line where the error knows its key, else by file.
 fn plan_error(path: &Path, text: &str, e: anyhow::Error) -> anyhow::Error {
-    let e = crate::locate_error(path, text, e);
-    let shown = path.display().to_string();
-    if format!("{e:#}").contains(&shown) {
-        e
-    } else {
-        e.context(shown)
-    }
+    crate::locate_error(path, text, e)
 }
 
 /// Read a file written by `myolab fit`.
 pub fn load_fitted(path: &Path) -> Result<(TwoElement, f64)> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = crate::read_text(path)?;
     let f: FittedFile = crate::parse_toml(path, &text)?;
     if f.model.kind != "two_element" {
         bail!(

@@ -2,7 +2,7 @@
 
 use crate::model::Drive;
 use crate::signal::LengthProgram;
-use crate::{finite, non_negative, ParamError};
+use crate::{non_negative, ParamError};
 
 /// How the muscle's far end is held during a simulation.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,7 +60,7 @@ pub struct ServoLever {
 impl ServoLever {
     pub fn new(set_length_mm: f64, threshold_force: f64) -> Result<Self, ParamError> {
         Ok(Self {
-            set_length_mm: finite("set_length_mm", set_length_mm)?,
+            set_length_mm: crate::positive("set_length_mm", set_length_mm)?,
             threshold_force: non_negative("threshold_force_mn", threshold_force)?,
         })
     }

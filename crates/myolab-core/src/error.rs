@@ -34,6 +34,8 @@ pub enum SimError {
     NonFinite { t_s: f64, what: &'static str },
     #[error("the adaptive integrator needed a step below {h_min_s} s at t = {t_s} s")]
     StepTooSmall { t_s: f64, h_min_s: f64 },
+    #[error("the adaptive integrator took more than {max_steps} steps (reached t = {t_s} s); loosen rtol/atol or raise max_steps")]
+    TooManySteps { t_s: f64, max_steps: u64 },
     #[error("Newton iteration of the implicit integrator did not converge at t = {t_s} s")]
     NewtonFailed { t_s: f64 },
     #[error("no equilibrium found for the initial state at muscle length {length_mm} mm")]

@@ -25,6 +25,7 @@ pub mod boundary;
 pub mod element;
 pub mod error;
 pub mod integrate;
+pub mod limits;
 pub mod metrics;
 pub mod model;
 pub mod signal;

@@ -6,7 +6,7 @@ use crate::integrate::{finite_difference_jacobian, Integrator, OdeSystem, Stats}
 use crate::model::{Drive, MuscleModel};
 use crate::signal::{Excitation, LengthProgram};
 use crate::trace::Trace;
-use crate::{positive, SimError};
+use crate::SimError;
 
 /// Everything a simulation needs besides the model and the integrator.
 #[derive(Debug, Clone, Copy)]
@@ -96,10 +96,12 @@ pub fn simulate<const N: usize, M: MuscleModel<N>, I: Integrator<N>>(
     integrator: &mut I,
     protocol: &Protocol<'_>,
 ) -> Result<Simulated, SimError> {
-    positive("duration_s", protocol.duration_s)?;
-    positive("output_rate_hz", protocol.output_rate_hz)?;
+    // sizes first: nothing is allocated or integrated for a run beyond the limits
+    let n_out = crate::limits::output_samples(protocol.duration_s, protocol.output_rate_hz)?;
+    if let Some(h) = integrator.fixed_step_s() {
+        crate::limits::fixed_steps(protocol.duration_s, h)?;
+    }
     let dt = 1.0 / protocol.output_rate_hz;
-    let n_out = (protocol.duration_s * protocol.output_rate_hz + 1e-9).floor() as usize + 1;
 
     let unit = model.force_unit().suffix();
     let mut names: Vec<String> = vec![

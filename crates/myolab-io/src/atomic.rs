@@ -1,6 +1,8 @@
 //! Atomic file output: write to a temporary file in the target's directory, flush and sync
 //! it, then rename it over the target. A crash or an error leaves either the old file or
-//! the new one, never a truncated one; the temporary file is removed on error.
+//! the new one, never a truncated one; the temporary file is removed on error, and one left
+//! by a killed process is removed by the next command that writes into the same folder
+//! ([`crate::output::remove_stale_temporaries`]). A replaced file keeps its permissions.
 
 use crate::IoError;
 use std::fs::{self, File};
@@ -27,6 +29,10 @@ pub fn write_atomic(
         fill(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
+        // a replaced file keeps its mode (the rename would otherwise give it the default)
+        if let Ok(m) = fs::metadata(path) {
+            fs::set_permissions(&tmp, m.permissions())?;
+        }
         fs::rename(&tmp, path)
     })();
     if let Err(e) = result {

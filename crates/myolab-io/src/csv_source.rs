@@ -315,6 +315,7 @@ impl<R: BufRead> RowSource for CsvSource<R> {
             if !self.lines.next_nonblank()? {
                 return Ok(false);
             }
+            self.lines.require_terminated()?;
             let line = self.lines.current();
             let line_no = self.lines.line_no();
             let fields = match split_fields(line, self.delim) {

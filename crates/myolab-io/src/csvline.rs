@@ -89,6 +89,7 @@ pub struct LineReader<R> {
     path: PathBuf,
     line_no: u64,
     buf: Vec<u8>,
+    terminated: bool,
 }
 
 impl<R: BufRead> LineReader<R> {
@@ -98,6 +99,7 @@ impl<R: BufRead> LineReader<R> {
             path: path.to_path_buf(),
             line_no: 0,
             buf: Vec::new(),
+            terminated: true,
         }
     }
 
@@ -138,8 +140,13 @@ impl<R: BufRead> LineReader<R> {
         if self.buf.len() > MAX_LINE_BYTES {
             return Err(self.error(format!("line longer than {MAX_LINE_BYTES} bytes")));
         }
+        self.terminated = self.buf.last() == Some(&b'\n');
         while matches!(self.buf.last(), Some(b'\n' | b'\r')) {
             self.buf.pop();
+        }
+        // a byte-order mark (spreadsheets' "CSV UTF-8") is not part of the text
+        if self.line_no == 1 && self.buf.starts_with(&[0xEF, 0xBB, 0xBF]) {
+            self.buf.drain(..3);
         }
         match std::str::from_utf8(&self.buf) {
             Ok(_) => Ok(true),
@@ -147,6 +154,26 @@ impl<R: BufRead> LineReader<R> {
                 "not UTF-8 text (byte {} of the line)",
                 e.valid_up_to() + 1
             ))),
+        }
+    }
+
+    /// Whether the line last read ended with a line break. The last line of a file that
+    /// was cut short (a copy interrupted, a recording stopped mid-write) does not.
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+
+    /// Error unless the line last read ended with a line break: in a recording, a last
+    /// line without one is taken to be cut short (`9.04716` read as `9`).
+    pub fn require_terminated(&self) -> Result<(), IoError> {
+        if self.terminated {
+            Ok(())
+        } else {
+            Err(self.error(
+                "the file ends inside this line (no line break after it): it looks cut short; \
+                 a recording's last line ends with a line break"
+                    .into(),
+            ))
         }
     }
 
@@ -265,6 +292,18 @@ mod tests {
             (2, "unterminated quote")
         );
         assert_eq!(split_fields("", ',').unwrap().len(), 1);
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_dropped_and_a_cut_last_line_is_seen() {
+        let mut r = LineReader::new("\u{feff}time_s\n1\n9.0".as_bytes(), Path::new("x"));
+        assert_eq!(r.next_line().unwrap(), Some("time_s"));
+        assert!(r.terminated());
+        assert_eq!(r.next_line().unwrap(), Some("1"));
+        assert_eq!(r.next_line().unwrap(), Some("9.0"));
+        assert!(!r.terminated());
+        let e = r.require_terminated().unwrap_err().to_string();
+        assert!(e.contains("x:3") && e.contains("cut short"), "{e}");
     }
 
     #[test]

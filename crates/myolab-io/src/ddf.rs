@@ -44,6 +44,11 @@ pub struct DdfSource<R> {
     n_fields: usize,
     names: Vec<String>,
     time_check: TimeCheck,
+    /// Sample number and line of the row before.
+    last_sample: Option<(f64, u64)>,
+    /// A row read ahead (after an all-zero row, to tell the file-end marker from data).
+    ahead: Option<(Vec<f64>, bool)>,
+    dropped_end_marker: Option<u64>,
 }
 
 fn tab_fields(line: &str) -> Vec<&str> {
@@ -316,6 +321,10 @@ impl<R: BufRead> DdfSource<R> {
         })?;
         let mut channels = Vec::new();
         let mut columns = Vec::new();
+        // stimulus times come from one channel: the digital `Stim` column where there is
+        // one; an analogue stimulus monitor (unit TTL) beside it keeps its own name
+        let has_stim = names.iter().any(|n| n == "Stim");
+        let mut unitless = Vec::new();
         for (i, n) in names.iter().enumerate() {
             if i == sample_col {
                 continue;
@@ -344,10 +353,14 @@ impl<R: BufRead> DdfSource<R> {
                         (Quantity::Length, true) => Role::LengthCommand,
                         (Quantity::Force, false) => Role::Force,
                         (Quantity::Force, true) => Role::ForceCommand,
-                        (Quantity::Dimensionless, _) => Role::Stimulus,
+                        (Quantity::Dimensionless, _) if !has_stim => Role::Stimulus,
                         _ => Role::Other,
                     };
                     (role, u.canonical.to_string(), u.factor)
+                }
+                None if units[c].trim().is_empty() => {
+                    unitless.push(n.clone());
+                    (Role::Other, "?".to_string(), 1.0)
                 }
                 None => {
                     warnings.push(format!(
@@ -364,6 +377,13 @@ impl<R: BufRead> DdfSource<R> {
                 trial: None,
             });
             columns.push((i, scale * factor, offset));
+        }
+        if !unitless.is_empty() {
+            // said once, not once per channel: lever files list every input, used or not
+            warnings.push(format!(
+                "channels without a unit (unused inputs?): {}",
+                unitless.join(", ")
+            ));
         }
         let header = Header {
             format: Format::AuroraDdf,
@@ -383,19 +403,19 @@ impl<R: BufRead> DdfSource<R> {
             n_fields: names.len(),
             names,
             time_check: TimeCheck::default(),
+            last_sample: None,
+            ahead: None,
+            dropped_end_marker: None,
         })
     }
-}
 
-impl<R: BufRead> RowSource for DdfSource<R> {
-    fn header(&self) -> &Header {
-        &self.header
-    }
-
-    fn next_row(&mut self, row: &mut Vec<f64>) -> Result<bool, IoError> {
+    /// Parse the next data line into `row`; `Some(all_zero)` tells whether every channel's
+    /// raw value was exactly 0 (the file-end marker's signature), `None` at the end.
+    fn read_line(&mut self, row: &mut Vec<f64>) -> Result<Option<bool>, IoError> {
         if !self.lines.next_nonblank()? {
-            return Ok(false);
+            return Ok(None);
         }
+        self.lines.require_terminated()?;
         let line = self.lines.current();
         let f = tab_fields(line);
         let line_no = self.lines.line_no();
@@ -410,14 +430,83 @@ impl<R: BufRead> RowSource for DdfSource<R> {
             "Sample",
             f[self.sample_col],
         )?;
+        if sample.fract() != 0.0 {
+            return Err(IoError::Value {
+                path: path.to_path_buf(),
+                line: line_no,
+                column: self.sample_col + 1,
+                name: "Sample".into(),
+                value: f[self.sample_col].to_string(),
+                reason: "sample numbers are whole numbers",
+            });
+        }
+        if let Some((prev, prev_line)) = self.last_sample {
+            if sample != prev + 1.0 && sample > prev {
+                return Err(IoError::Format {
+                    path: path.to_path_buf(),
+                    line: line_no,
+                    message: format!(
+                        "sample {sample} follows sample {prev} (line {prev_line}): {} samples are missing",
+                        sample - prev - 1.0
+                    ),
+                });
+            }
+        }
         let t = sample / self.rate;
         self.time_check.check(path, line_no, t)?;
+        self.last_sample = Some((sample, line_no));
         row.push(t);
+        let mut all_zero = true;
         for &(i, scale, offset) in &self.columns {
             let volts = parse_number(path, line_no, i + 1, &self.names[i], f[i])?;
+            all_zero &= volts == 0.0;
             // Stim is already 0/1 (scale 1, offset 0)
             row.push((volts + offset) * scale);
         }
+        Ok(Some(all_zero))
+    }
+}
+
+impl<R: BufRead> RowSource for DdfSource<R> {
+    fn header(&self) -> &Header {
+        &self.header
+    }
+
+    /// Rows in physical units. The lever software ends a file with a marker row: the next
+    /// sample number with every channel at exactly 0 V. A last row that reads all zeros is
+    /// taken for that marker and dropped, with a note ([`RowSource::final_warnings`]); an
+    /// all-zero row inside the data is data.
+    fn next_row(&mut self, row: &mut Vec<f64>) -> Result<bool, IoError> {
+        let all_zero = match self.ahead.take() {
+            Some((r, z)) => {
+                *row = r;
+                z
+            }
+            None => match self.read_line(row)? {
+                Some(z) => z,
+                None => return Ok(false),
+            },
+        };
+        if all_zero {
+            let line = self.lines.line_no();
+            let mut next = Vec::with_capacity(row.len());
+            match self.read_line(&mut next)? {
+                Some(z) => self.ahead = Some((next, z)),
+                None => {
+                    self.dropped_end_marker = Some(line);
+                    return Ok(false);
+                }
+            }
+        }
         Ok(true)
+    }
+
+    fn final_warnings(&mut self) -> Vec<String> {
+        self.dropped_end_marker
+            .map(|line| {
+                format!("line {line}: the last row reads 0 V on every channel: the lever software's end-of-file marker, dropped")
+            })
+            .into_iter()
+            .collect()
     }
 }

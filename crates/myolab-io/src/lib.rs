@@ -12,6 +12,7 @@ pub mod ddf;
 pub mod error;
 pub mod open;
 pub mod osim;
+pub mod output;
 pub mod recording;
 pub mod spikes;
 pub mod sto;

@@ -22,6 +22,7 @@ pub fn detect(path: &Path) -> Result<Format, IoError> {
         .and_then(|mut f| f.read(&mut head))
         .map_err(|e| IoError::io(path, e))?;
     let text = String::from_utf8_lossy(&head[..n]);
+    let text = text.trim_start_matches('\u{feff}');
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -179,9 +180,22 @@ pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
         }
     }
     if stim.is_empty() && !header.protocol.is_empty() {
-        stimulus = protocol_stimulus_times(&header.protocol, last);
-        stimulus_count = stimulus.len();
-        last_stimulus = stimulus.last().copied().unwrap_or(f64::NAN);
+        let p = protocol_stimulus_times(&header.protocol, last).map_err(|what| {
+            IoError::Content {
+                path: header.path.clone(),
+                what,
+            }
+        })?;
+        warnings.extend(p.warnings);
+        stimulus_count = p.times_s.len();
+        last_stimulus = p.times_s.last().copied().unwrap_or(f64::NAN);
+        stimulus = p.times_s;
+        if stimulus.len() > MAX_LISTED_STIMULI {
+            stimulus.truncate(MAX_LISTED_STIMULI);
+            warnings.push(format!(
+                "stimulus_times_s lists the first {MAX_LISTED_STIMULI} of {stimulus_count} stimuli"
+            ));
+        }
     }
     // rate over all stimuli, also those beyond the listed ones
     let stimulus_rate_hz = (stimulus_count > 1)
@@ -374,6 +388,16 @@ pub fn import(input: &Path, map: &ColumnMap, out: &Path) -> Result<Imported, IoE
             line.push('\n');
             w.write_all(line.as_bytes())?;
             samples += 1;
+        }
+        if samples == 0 {
+            // as `inspect` refuses it: an import of no samples is no recording (and the
+            // atomic writer leaves any earlier file at `out` as it was)
+            failure = Some(IoError::Content {
+                path: input.into(),
+                what: "the recording has no samples (a header without data rows): nothing imported"
+                    .into(),
+            });
+            return Err(std::io::Error::other("no samples"));
         }
         Ok(())
     });

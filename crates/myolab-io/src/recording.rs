@@ -151,16 +151,36 @@ impl ProtocolStep {
     }
 }
 
-/// Spike times the protocol delivers (stimulus trains and twitches), for driving a
-/// simulation with exactly what the lever did. Tetanus parameters are not interpreted.
-pub fn protocol_stimulus_times(protocol: &[ProtocolStep], end_s: f64) -> Vec<f64> {
-    let mut times = Vec::new();
+/// Spike times a protocol delivers, and what was left out.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ProtocolStimuli {
+    pub times_s: Vec<f64>,
+    pub warnings: Vec<String>,
+}
+
+/// Spike times the protocol delivers (stimulus trains and twitches) within `[0, end_s)`,
+/// for driving a simulation with exactly what the lever did. Tetanus parameters are not
+/// interpreted.
+///
+/// A `Stimulus-Train` delivers `pulses` pulses at `rate_hz` from `offset_s` after its
+/// start, and, with `cycle_hz > 0`, repeats every `1/cycle_hz` until the next `Stop`; when
+/// a `Sine Wave` that starts with the train (at or after its start, before that `Stop`)
+/// runs longer, the train repeats while the sine runs (the lever's behaviour on real
+/// work-loop files: one train per length cycle, the `Stop` in the table notwithstanding).
+/// Times before 0 (a negative offset) are dropped with a warning. The count is estimated
+/// from the parameters first and refused beyond [`myolab_core::limits::MAX_SPIKES`], so a
+/// cycle frequency of 1e9 Hz is an error, not an exhausted memory.
+pub fn protocol_stimulus_times(
+    protocol: &[ProtocolStep],
+    end_s: f64,
+) -> Result<ProtocolStimuli, String> {
+    let mut out = ProtocolStimuli::default();
+    let mut dropped = 0usize;
     for (i, step) in protocol.iter().enumerate() {
         let stop = protocol[i + 1..]
             .iter()
             .find_map(|s| matches!(s, ProtocolStep::Stop { .. }).then(|| s.start_s()))
-            .unwrap_or(end_s)
-            .min(end_s);
+            .unwrap_or(end_s);
         match step {
             ProtocolStep::StimulusTrain {
                 start_s,
@@ -170,29 +190,67 @@ pub fn protocol_stimulus_times(protocol: &[ProtocolStep], end_s: f64) -> Vec<f64
                 cycle_hz,
                 ..
             } => {
-                let mut cycle_start = *start_s;
-                loop {
+                let sine_end = protocol[i + 1..]
+                    .iter()
+                    .filter_map(|s| match s {
+                        ProtocolStep::SineWave {
+                            start_s: s0,
+                            frequency_hz,
+                            cycles,
+                            ..
+                        } if *s0 >= *start_s && *s0 < stop && *frequency_hz > 0.0 => {
+                            Some(s0 + cycles / frequency_hz)
+                        }
+                        _ => None,
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let until = if *cycle_hz > 0.0 { stop.max(sine_end) } else { stop }.min(end_s);
+                let cycles = if *cycle_hz > 0.0 {
+                    ((until - start_s) * cycle_hz).ceil().max(1.0)
+                } else {
+                    1.0
+                };
+                let count = cycles * *pulses as f64;
+                if !(count.is_finite() && count <= myolab_core::limits::MAX_SPIKES) {
+                    return Err(format!(
+                        "protocol `Stimulus-Train` at {start_s} s (cycle {cycle_hz} Hz, {pulses} pulses) would deliver {count:e} stimuli before {until} s: more than the limit of 1e6"
+                    ));
+                }
+                if *pulses > 0 && !(*rate_hz > 0.0 && rate_hz.is_finite()) {
+                    return Err(format!(
+                        "protocol `Stimulus-Train` at {start_s} s: pulse rate {rate_hz} Hz must be > 0"
+                    ));
+                }
+                for c in 0..cycles as usize {
+                    let cycle_start = start_s + if *cycle_hz > 0.0 { c as f64 / cycle_hz } else { 0.0 };
+                    if c > 0 && cycle_start >= until {
+                        break;
+                    }
                     for k in 0..*pulses {
                         let t = cycle_start + offset_s + k as f64 / rate_hz;
-                        if t < stop {
-                            times.push(t);
+                        if t < 0.0 {
+                            dropped += 1;
+                        } else if t < until {
+                            out.times_s.push(t);
                         }
-                    }
-                    if *cycle_hz <= 0.0 {
-                        break;
-                    }
-                    cycle_start += 1.0 / cycle_hz;
-                    if cycle_start >= stop {
-                        break;
                     }
                 }
             }
-            ProtocolStep::StimulusTwitch { start_s, .. } => times.push(*start_s),
+            ProtocolStep::StimulusTwitch { start_s, .. } => {
+                if *start_s >= 0.0 && *start_s < end_s {
+                    out.times_s.push(*start_s)
+                }
+            }
             _ => {}
         }
     }
-    times.sort_by(f64::total_cmp);
-    times
+    if dropped > 0 {
+        out.warnings.push(format!(
+            "{dropped} protocol stimuli fall before the recording's start (t < 0) and were dropped"
+        ));
+    }
+    out.times_s.sort_by(f64::total_cmp);
+    Ok(out)
 }
 
 /// File format of a recording.
@@ -313,7 +371,14 @@ impl Recording {
         header.warnings.extend(extra);
         if stim.is_empty() && !header.protocol.is_empty() {
             let end = time_s.last().copied().unwrap_or(0.0);
-            stimulus_times_s = protocol_stimulus_times(&header.protocol, end);
+            let p = protocol_stimulus_times(&header.protocol, end).map_err(|what| {
+                IoError::Content {
+                    path: header.path.clone(),
+                    what,
+                }
+            })?;
+            stimulus_times_s = p.times_s;
+            header.warnings.extend(p.warnings);
         }
         Ok(Self {
             header,
@@ -361,4 +426,107 @@ pub fn protocol_length_program(
         }
     }
     Ok(None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn train(start_s: f64, offset_s: f64, rate_hz: f64, pulses: u32, cycle_hz: f64) -> ProtocolStep {
+        ProtocolStep::StimulusTrain {
+            start_s,
+            offset_s,
+            rate_hz,
+            pulse_width_ms: 0.2,
+            pulses,
+            cycle_hz,
+        }
+    }
+
+    #[test]
+    fn a_cycled_train_repeats_while_the_sine_runs() {
+        // the real work-loop protocol: 4 pulses at 300 Hz from 12 ms, cycled at 28 Hz, a
+        // 6-cycle 28 Hz sine from the same time, `Stop` 0.11 s later in the table
+        let p = vec![
+            train(0.0, 0.012, 300.0, 4, 28.0),
+            ProtocolStep::SineWave {
+                start_s: 0.0,
+                frequency_hz: 28.0,
+                amplitude: 0.5,
+                cycles: 6.0,
+            },
+            ProtocolStep::Stop { start_s: 0.11 },
+        ];
+        let t = protocol_stimulus_times(&p, 0.3).unwrap().times_s;
+        assert_eq!(t.len(), 24, "six trains of four");
+        assert!((t[0] - 0.012).abs() < 1e-12);
+        assert!((t[4] - (0.012 + 1.0 / 28.0)).abs() < 1e-12);
+        assert!((t[20] - (0.012 + 5.0 / 28.0)).abs() < 1e-12);
+        // without a sine the train stops at `Stop`
+        let t = protocol_stimulus_times(&[p[0].clone(), p[2].clone()], 0.3).unwrap().times_s;
+        assert_eq!(t.len(), 12);
+    }
+
+    #[test]
+    fn absurd_cycles_are_refused_and_negative_times_dropped() {
+        let e = protocol_stimulus_times(&[train(0.0, 0.0, 300.0, 4, 1e9)], 7.0).unwrap_err();
+        assert!(e.contains("limit of 1e6"), "{e}");
+        let p = protocol_stimulus_times(&[train(0.0, -0.005, 1000.0, 10, 0.0)], 1.0).unwrap();
+        assert_eq!(p.times_s.len(), 5);
+        assert!(p.times_s.iter().all(|&t| t >= 0.0));
+        assert!(p.warnings[0].contains("5 protocol stimuli"), "{:?}", p.warnings);
+    }
+
+    proptest! {
+        /// Any protocol: either refused for its size, or stimuli that are sorted, inside
+        /// [0, end), within the limit, and exactly the pulses the definition gives.
+        #[test]
+        fn protocol_expansion_is_bounded_sorted_and_exact(
+            start in 0.0f64..0.5,
+            offset in -0.05f64..0.05,
+            rate in 1.0f64..2000.0,
+            pulses in 0u32..50,
+            cycle in prop_oneof![Just(0.0), 0.1f64..200.0, 1e6f64..1e12],
+            sine in proptest::option::of((0.0f64..0.3, 1.0f64..50.0, 0.5f64..20.0)),
+            stop in proptest::option::of(0.0f64..1.0),
+            end in 0.01f64..2.0,
+        ) {
+            let mut p = vec![train(start, offset, rate, pulses, cycle)];
+            if let Some((s0, f, c)) = sine {
+                p.push(ProtocolStep::SineWave { start_s: start + s0, frequency_hz: f, amplitude: 1.0, cycles: c });
+            }
+            if let Some(s) = stop {
+                p.push(ProtocolStep::Stop { start_s: start + s });
+            }
+            match protocol_stimulus_times(&p, end) {
+                Err(e) => prop_assert!(e.contains("limit of 1e6"), "{}", e),
+                Ok(out) => {
+                    let t = &out.times_s;
+                    prop_assert!(t.len() as f64 <= myolab_core::limits::MAX_SPIKES);
+                    prop_assert!(t.windows(2).all(|w| w[0] <= w[1]));
+                    prop_assert!(t.iter().all(|&x| (0.0..end).contains(&x)));
+                    // the definition, by brute force over cycles
+                    let stop_t = stop.map_or(end, |s| start + s);
+                    let sine_end = sine
+                        .filter(|(s0, _, _)| start + s0 < stop_t)
+                        .map_or(f64::NEG_INFINITY, |(s0, f, c)| start + s0 + c / f);
+                    let until = if cycle > 0.0 { stop_t.max(sine_end) } else { stop_t }.min(end);
+                    let mut want = Vec::new();
+                    let mut c = 0usize;
+                    loop {
+                        let cs = start + if cycle > 0.0 { c as f64 / cycle } else { 0.0 };
+                        if c > 0 && (cs >= until || cycle == 0.0) { break; }
+                        for k in 0..pulses {
+                            let x = cs + offset + k as f64 / rate;
+                            if x >= 0.0 && x < until { want.push(x); }
+                        }
+                        c += 1;
+                    }
+                    want.sort_by(f64::total_cmp);
+                    prop_assert_eq!(t, &want);
+                }
+            }
+        }
+    }
 }

@@ -47,6 +47,7 @@ impl<R: BufRead> StoSource<R> {
                     what: "no `endheader` line: not an OpenSim storage file".into(),
                 });
             };
+            let l = l.to_string();
             let t = l.trim();
             if t == "endheader" {
                 break;
@@ -54,7 +55,14 @@ impl<R: BufRead> StoSource<R> {
             if let Some((k, v)) = t.split_once('=') {
                 let k = k.trim();
                 if k == "nRows" {
-                    rows_declared = v.trim().parse().ok();
+                    rows_declared = Some(v.trim().parse().map_err(|_| IoError::Format {
+                        path: path.into(),
+                        line: lines.line_no(),
+                        message: format!(
+                            "`nRows={}`: the row count must be a whole number",
+                            v.trim()
+                        ),
+                    })?);
                 } else if !STORAGE_KEYS.contains(&k) {
                     metadata.insert(k.to_string(), v.trim().to_string());
                 }
@@ -164,8 +172,20 @@ impl<R: BufRead> RowSource for StoSource<R> {
 
     fn next_row(&mut self, row: &mut Vec<f64>) -> Result<bool, IoError> {
         if !self.lines.next_nonblank()? {
-            return Ok(false);
+            // a storage file declares its row count: fewer (or more) rows is a cut or
+            // damaged file, not a detail
+            return match self.rows_declared {
+                Some(n) if n != self.rows_read => Err(IoError::Content {
+                    path: self.lines.path().to_path_buf(),
+                    what: format!(
+                        "the header says nRows={n}, the file has {} rows: it looks cut short or damaged",
+                        self.rows_read
+                    ),
+                }),
+                _ => Ok(false),
+            };
         }
+        self.lines.require_terminated()?;
         let line = self.lines.current();
         let f = fields(line);
         let line_no = self.lines.line_no();
@@ -182,15 +202,6 @@ impl<R: BufRead> RowSource for StoSource<R> {
         Ok(true)
     }
 
-    fn final_warnings(&mut self) -> Vec<String> {
-        match self.rows_declared {
-            Some(n) if n != self.rows_read => vec![format!(
-                "header says nRows={n}, the file has {} rows",
-                self.rows_read
-            )],
-            _ => Vec::new(),
-        }
-    }
 }
 
 /// Header keys that describe the storage layout, not the recording.

@@ -135,7 +135,9 @@ fn ddf_is_converted_to_physical_units_with_stimulus_and_protocol() {
     );
     assert!((r.header.protocol[2].start_s() - 0.08).abs() < 1e-12);
     // the protocol as spike times: 3 pulses at 100 Hz from 12 ms, as the Stim column shows
-    let from_protocol = myolab_io::recording::protocol_stimulus_times(&r.header.protocol, 1.0);
+    let from_protocol = myolab_io::recording::protocol_stimulus_times(&r.header.protocol, 1.0)
+        .unwrap()
+        .times_s;
     assert_eq!(from_protocol.len(), 3);
     for (a, b) in from_protocol.iter().zip(&r.stimulus_times_s) {
         assert!((a - b).abs() < 1e-12);
@@ -451,14 +453,17 @@ proptest! {
 #[test]
 fn the_protocol_gives_the_length_program_the_lever_ran() {
     let r = read_recording(&fixture("basic.ddf"), &ColumnMap::default()).unwrap();
-    let prog = myolab_io::recording::protocol_length_program(&r.header.protocol, 1.65)
+    // (about 5 mm: the fixture's 3.15 mm amplitude would take 1.65 mm below zero, which
+    // is refused)
+    let prog = myolab_io::recording::protocol_length_program(&r.header.protocol, 5.0)
         .unwrap()
         .unwrap();
     // Sine Wave 28 Hz, 3.15, 6 cycles, starting 0.03 s (waits 0.01 + 0.02)
-    assert_eq!(prog.eval(0.0).0, 1.65);
+    assert_eq!(prog.eval(0.0).0, 5.0);
     let quarter = 0.03 + 0.25 / 28.0;
-    assert!((prog.eval(quarter).0 - (1.65 + 3.15)).abs() < 1e-9);
-    assert_eq!(prog.eval(1.0), (1.65, 0.0));
+    assert!((prog.eval(quarter).0 - (5.0 + 3.15)).abs() < 1e-9);
+    assert_eq!(prog.eval(1.0), (5.0, 0.0));
+    assert!(myolab_io::recording::protocol_length_program(&r.header.protocol, 1.65).is_err());
     let none = read_recording(&fixture("no-protocol.ddf"), &ColumnMap::default()).unwrap();
     assert!(
         myolab_io::recording::protocol_length_program(&none.header.protocol, 1.65)

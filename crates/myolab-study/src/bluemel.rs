@@ -668,8 +668,14 @@ pub struct StudyResults {
     pub mean_params: FourElementParams,
     /// `nrmsd[config][muscle][condition]` (%)
     pub nrmsd: Vec<Vec<Vec<f64>>>,
+    /// Run statistics: not part of the results (a resumed run's results are byte-identical
+    /// to an uninterrupted one's); the CLI writes them to `run.json`.
+    #[serde(skip)]
     pub tasks_run: usize,
+    #[serde(skip)]
     pub tasks_loaded: usize,
+    #[serde(skip)]
+    pub warnings: Vec<String>,
 }
 
 /// The parameters and activation a configuration gives muscle `i`.
@@ -767,6 +773,7 @@ pub fn run(design: &Design, runner: &Runner) -> Result<StudyResults, StudyError>
         nrmsd,
         tasks_run: s1.ran + s2.ran,
         tasks_loaded: s1.loaded + s2.loaded,
+        warnings: s1.warnings.into_iter().chain(s2.warnings).collect(),
     })
 }
 

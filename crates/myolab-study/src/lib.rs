@@ -9,7 +9,12 @@
 //!   atomically, where the digest covers the task's key, its input fingerprint and the seed.
 //!   A rerun loads what is stored and runs only the rest. A task whose inputs changed gets a
 //!   new digest and runs again. An interrupted run (cancelled, or killed) loses at most the
-//!   tasks in flight.
+//!   tasks in flight; the temporaries of a killed run are removed by the next.
+//! - **Checked**: each stored result carries a checksum of its output. An entry that was
+//!   edited, truncated or otherwise does not verify is recomputed, with a warning
+//!   ([`RunStats::warnings`]), never used and never a reason to abort.
+//! - **Owned**: a study's folder records what made it ([`StudyFolder`]): another study or
+//!   configuration is refused, and a lock file refuses a second run on the same folder.
 //! - **Visible**: a progress bar on stderr when it is a terminal, nothing otherwise.
 
 pub mod bluemel;
@@ -45,6 +50,8 @@ pub enum StudyError {
     Io(#[from] myolab_io::IoError),
     #[error("{path}: stored result unreadable: {message}")]
     Store { path: PathBuf, message: String },
+    #[error("{path}: {message}")]
+    Folder { path: PathBuf, message: String },
 }
 
 /// 64-bit FNV-1a of `bytes` (a fixed, documented hash: std's hasher may change between
@@ -71,20 +78,33 @@ pub fn task_seed(base_seed: u64, key: &str) -> u64 {
     splitmix(base_seed ^ fnv1a(key.as_bytes()))
 }
 
+/// A stored result: the task's identity, the checksum of the output's JSON text, and the
+/// output itself, kept as its exact text so that the checksum can be verified.
 #[derive(Serialize, Deserialize)]
-struct Stored<O> {
+struct Stored<'a> {
     key: String,
     fingerprint: String,
     seed: u64,
-    output: O,
+    checksum: String,
+    #[serde(borrow)]
+    output: &'a serde_json::value::RawValue,
+}
+
+/// The checksum of a stored output: FNV-1a of its JSON text, in hex. It guards against
+/// accidental edits and truncation, not against a forger.
+fn checksum(output_json: &str) -> String {
+    format!("{:016x}", fnv1a(output_json.as_bytes()))
 }
 
 /// What a run did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct RunStats {
     pub total: usize,
     pub loaded: usize,
     pub ran: usize,
+    /// Stored entries that did not verify and were recomputed, and stale temporaries
+    /// removed.
+    pub warnings: Vec<String>,
 }
 
 /// Runs tasks; see the crate documentation.
@@ -114,31 +134,45 @@ impl Runner {
         self.store.join(format!("{digest:016x}.json"))
     }
 
+    /// The stored output of a task: `Ok(None)` when there is none, `Err(reason)` when there
+    /// is an entry that must not be used (unreadable, truncated, edited, another task's).
     fn load<O: DeserializeOwned>(
         path: &Path,
         key: &str,
         fingerprint: &str,
         seed: u64,
-    ) -> Result<Option<O>, StudyError> {
+    ) -> Result<Option<O>, String> {
         let text = match std::fs::read_to_string(path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => {
-                return Err(StudyError::Store {
-                    path: path.into(),
-                    message: e.to_string(),
-                })
-            }
+            Err(e) => return Err(e.to_string()),
         };
-        let stored: Stored<O> = serde_json::from_str(&text).map_err(|e| StudyError::Store {
-            path: path.into(),
-            message: e.to_string(),
-        })?;
-        // a digest collision or a hand-edited file must not pass for this task
-        Ok(
-            (stored.key == key && stored.fingerprint == fingerprint && stored.seed == seed)
-                .then_some(stored.output),
-        )
+        let stored: Stored = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+        // a digest collision or a hand-edited identity must not pass for this task
+        if stored.key != key || stored.fingerprint != fingerprint || stored.seed != seed {
+            return Err("it belongs to another task".into());
+        }
+        if stored.checksum != checksum(stored.output.get()) {
+            return Err("its checksum does not match its contents".into());
+        }
+        serde_json::from_str(stored.output.get())
+            .map(Some)
+            .map_err(|e| e.to_string())
+    }
+
+    fn store<O: Serialize>(&self, path: &Path, key: &str, fingerprint: &str, seed: u64, out: &O) -> Result<(), StudyError> {
+        let output = serde_json::to_string(out).expect("outputs serialise");
+        let raw = serde_json::value::RawValue::from_string(output).expect("valid JSON");
+        let stored = Stored {
+            key: key.to_string(),
+            fingerprint: fingerprint.to_string(),
+            seed,
+            checksum: checksum(raw.get()),
+            output: &raw,
+        };
+        let text = serde_json::to_string(&stored).expect("stored entries serialise");
+        myolab_io::atomic::write_string_atomic(path, &text)?;
+        Ok(())
     }
 
     /// Run every task not already stored; results in task order.
@@ -147,6 +181,14 @@ impl Runner {
             path: self.store.clone(),
             message: e.to_string(),
         })?;
+        let mut warnings = Vec::new();
+        let stale = myolab_io::output::remove_stale_temporaries(&self.store);
+        if stale > 0 {
+            warnings.push(format!(
+                "{}: removed {stale} temporary file(s) of an interrupted run",
+                self.store.display()
+            ));
+        }
         let mut seen = std::collections::HashSet::new();
         let ids: Vec<(String, String, u64)> = tasks
             .iter()
@@ -164,7 +206,17 @@ impl Runner {
         let mut results: Vec<Option<T::Output>> = Vec::with_capacity(tasks.len());
         let mut todo = Vec::new();
         for (i, (k, f, s)) in ids.iter().enumerate() {
-            let out = Self::load(&self.path_of(k, f, *s), k, f, *s)?;
+            let path = self.path_of(k, f, *s);
+            let out = match Self::load(&path, k, f, *s) {
+                Ok(out) => out,
+                Err(reason) => {
+                    warnings.push(format!(
+                        "{}: stored result of `{k}` not used ({reason}); recomputed",
+                        path.display()
+                    ));
+                    None
+                }
+            };
             if out.is_none() {
                 todo.push(i);
             }
@@ -200,15 +252,8 @@ impl Runner {
                             message,
                         })
                         .and_then(|out| {
-                            let stored = Stored {
-                                key: k.clone(),
-                                fingerprint: f.clone(),
-                                seed: *s,
-                                output: out,
-                            };
-                            let text = serde_json::to_string(&stored).expect("outputs serialise");
-                            myolab_io::atomic::write_string_atomic(&self.path_of(k, f, *s), &text)?;
-                            Ok(stored.output)
+                            self.store(&self.path_of(k, f, *s), k, f, *s, &out)?;
+                            Ok(out)
                         });
                     match outcome {
                         Ok(out) => {
@@ -244,6 +289,7 @@ impl Runner {
             total: tasks.len(),
             loaded,
             ran: ran.into_inner(),
+            warnings,
         };
         Ok((
             results
@@ -252,6 +298,186 @@ impl Runner {
                 .collect(),
             stats,
         ))
+    }
+}
+
+/// What a study folder records about the study that made it (`study.json`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub study: String,
+    /// [`fnv1a`] of the resolved configuration's canonical JSON, in hex.
+    pub configuration_digest: String,
+    pub myolab_version: String,
+}
+
+/// A study's output folder, owned for the duration of a run: `study.json` says which study
+/// and configuration made it, and `.lock` (the holder's process id) keeps a second run
+/// out. A lock left by a dead process is taken over. Dropping the value releases the lock.
+#[derive(Debug)]
+pub struct StudyFolder {
+    root: PathBuf,
+    lock: PathBuf,
+    /// Things worth telling the user (a stale lock taken over, another version's folder).
+    pub warnings: Vec<String>,
+}
+
+impl StudyFolder {
+    pub const MANIFEST: &'static str = "study.json";
+    pub const LOCK: &'static str = ".lock";
+
+    /// Claim `root` for `study` with the resolved configuration `configuration` (any
+    /// serialisable value; its canonical JSON is digested). Refused, before any work, when
+    /// the folder holds another study or configuration, holds files but no manifest, or is
+    /// locked by a live process.
+    pub fn claim(
+        root: &Path,
+        study: &str,
+        configuration: &impl Serialize,
+    ) -> Result<Self, StudyError> {
+        let folder_err = |message: String| StudyError::Folder {
+            path: root.to_path_buf(),
+            message,
+        };
+        let canonical = serde_json::to_value(configuration)
+            .and_then(|v| serde_json::to_string(&v))
+            .map_err(|e| folder_err(format!("configuration does not serialise: {e}")))?;
+        let manifest = Manifest {
+            study: study.to_string(),
+            configuration_digest: format!("{:016x}", fnv1a(canonical.as_bytes())),
+            myolab_version: env!("CARGO_PKG_VERSION").to_string(),
+        };
+        if root.exists() && !root.is_dir() {
+            return Err(folder_err("exists and is not a folder".into()));
+        }
+        std::fs::create_dir_all(root).map_err(|e| folder_err(e.to_string()))?;
+        let lock = root.join(Self::LOCK);
+        let mut warnings = Vec::new();
+        // take the lock first, so that two runs cannot both pass the manifest check
+        loop {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&lock)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    write!(f, "{}", std::process::id()).map_err(|e| folder_err(e.to_string()))?;
+                    break;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(&lock).unwrap_or_default();
+                    match holder.trim().parse::<u32>() {
+                        Ok(pid) if !myolab_io::output::process_alive(pid) => {
+                            warnings.push(format!(
+                                "{}: lock of process {pid}, which is no longer running, taken over",
+                                lock.display()
+                            ));
+                            std::fs::remove_file(&lock).map_err(|e| folder_err(e.to_string()))?;
+                        }
+                        Ok(pid) => {
+                            return Err(folder_err(format!(
+                                "another myolab run (process {pid}) is using this folder; \
+                                 refused, not waited for (remove {} if that process is gone)",
+                                lock.display()
+                            )))
+                        }
+                        Err(_) => {
+                            return Err(folder_err(format!(
+                                "the lock file {} holds `{}`, not a process id; remove it if no run is using the folder",
+                                lock.display(),
+                                holder.trim()
+                            )))
+                        }
+                    }
+                }
+                Err(e) => return Err(folder_err(e.to_string())),
+            }
+        }
+        let this = Self {
+            root: root.to_path_buf(),
+            lock,
+            warnings,
+        };
+        let manifest_path = root.join(Self::MANIFEST);
+        match std::fs::read_to_string(&manifest_path) {
+            Ok(text) => {
+                let found: Manifest = serde_json::from_str(&text).map_err(|e| {
+                    folder_err(format!("{}: unreadable ({e})", manifest_path.display()))
+                })?;
+                if found.study != manifest.study {
+                    return Err(folder_err(format!(
+                        "holds a `{}` study; this run is `{}`: choose another folder",
+                        found.study, manifest.study
+                    )));
+                }
+                if found.configuration_digest != manifest.configuration_digest {
+                    return Err(folder_err(format!(
+                        "holds a `{}` study of another configuration (digest {}, this run {}): \
+                         choose another folder, or remove this one to start over",
+                        found.study, found.configuration_digest, manifest.configuration_digest
+                    )));
+                }
+                let mut this = this;
+                if found.myolab_version != manifest.myolab_version {
+                    this.warnings.push(format!(
+                        "made by myolab {}, resumed by {} (stored results of changed tasks are recomputed)",
+                        found.myolab_version, manifest.myolab_version
+                    ));
+                }
+                Ok(this)
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let others = std::fs::read_dir(root)
+                    .map_err(|e| folder_err(e.to_string()))?
+                    .flatten()
+                    .filter(|e| e.file_name() != Self::LOCK)
+                    .count();
+                if others > 0 {
+                    return Err(folder_err(format!(
+                        "holds files but no {} (not a myolab study folder, or one of an older version): choose a new or empty folder",
+                        Self::MANIFEST
+                    )));
+                }
+                let text = serde_json::to_string_pretty(&manifest).expect("serialises");
+                myolab_io::atomic::write_string_atomic(&manifest_path, &text)?;
+                Ok(this)
+            }
+            Err(e) => Err(folder_err(e.to_string())),
+        }
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// Write `run.json`: what this run did (kept apart from the results, which do not depend
+    /// on whether the run was resumed).
+    pub fn write_run_stats(
+        &self,
+        tasks_run: usize,
+        tasks_loaded: usize,
+        seconds: f64,
+    ) -> Result<(), StudyError> {
+        let text = serde_json::to_string_pretty(&serde_json::json!({
+            "tasks_run": tasks_run,
+            "tasks_loaded": tasks_loaded,
+            "seconds": seconds,
+            "myolab_version": env!("CARGO_PKG_VERSION"),
+        }))
+        .expect("serialises");
+        myolab_io::atomic::write_string_atomic(&self.root.join("run.json"), &text)?;
+        Ok(())
+    }
+
+    /// Where the runner keeps finished tasks.
+    pub fn store(&self) -> PathBuf {
+        self.root.join("store")
+    }
+}
+
+impl Drop for StudyFolder {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.lock);
     }
 }
 

@@ -565,8 +565,13 @@ pub struct PerreaultResults {
     pub natural: Vec<Scored>,
     pub screening: Vec<Screening>,
     pub threshold_percent: f64,
+    /// Run statistics, kept out of `results.json` (see [`crate::bluemel::StudyResults`]).
+    #[serde(skip)]
     pub tasks_run: usize,
+    #[serde(skip)]
     pub tasks_loaded: usize,
+    #[serde(skip)]
+    pub warnings: Vec<String>,
 }
 
 /// The pool's true share of force per reference rate: each recruited unit's weight times
@@ -691,6 +696,7 @@ pub fn run(
         threshold_percent: threshold,
         tasks_run: stats.ran,
         tasks_loaded: stats.loaded,
+        warnings: stats.warnings,
     })
 }
 

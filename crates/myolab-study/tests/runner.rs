@@ -232,3 +232,46 @@ impl Task for Slow {
         self.0.run(seed)
     }
 }
+
+#[test]
+fn edited_or_truncated_entries_are_recomputed_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let runs = Arc::new(AtomicUsize::new(0));
+    let (reference, _) = runner(dir.path(), 2).run(&tasks(6, &runs, None)).unwrap();
+    let mut files: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    // one entry edited so that it still parses (a changed value), one cut short
+    let text = std::fs::read_to_string(&files[0]).unwrap();
+    let at = text.find("\"output\":[").unwrap() + "\"output\":[".len();
+    let mut edited = text.clone();
+    edited.replace_range(at..at + 1, if &text[at..at + 1] == "1" { "2" } else { "1" });
+    assert!(serde_json::from_str::<serde_json::Value>(&edited).is_ok());
+    std::fs::write(&files[0], edited).unwrap();
+    let text = std::fs::read_to_string(&files[1]).unwrap();
+    std::fs::write(&files[1], &text[..text.len() / 2]).unwrap();
+    let (again, stats) = runner(dir.path(), 2).run(&tasks(6, &runs, None)).unwrap();
+    assert_eq!(again, reference, "an edited entry was used");
+    assert_eq!((stats.loaded, stats.ran), (4, 2));
+    assert_eq!(stats.warnings.len(), 2, "{:?}", stats.warnings);
+    assert!(stats.warnings.iter().any(|w| w.contains("checksum")), "{:?}", stats.warnings);
+    // and the recomputed entries verify again
+    let (_, stats) = runner(dir.path(), 2).run(&tasks(6, &runs, None)).unwrap();
+    assert_eq!((stats.loaded, stats.warnings.len()), (6, 0));
+}
+
+#[test]
+fn stale_temporaries_in_the_store_are_removed() {
+    if !std::path::Path::new("/proc/self").exists() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let stale = dir.path().join(".0123456789abcdef.json.4999999.tmp");
+    std::fs::write(&stale, "{").unwrap();
+    let runs = Arc::new(AtomicUsize::new(0));
+    let (_, stats) = runner(dir.path(), 1).run(&tasks(2, &runs, None)).unwrap();
+    assert!(!stale.exists());
+    assert_eq!(stats.warnings.len(), 1, "{:?}", stats.warnings);
+}

@@ -59,6 +59,26 @@ impl ActivationSignal {
         })
     }
 
+    /// The largest activation the signal takes on `[0, t_end]`. Each exponential segment
+    /// is monotone and continuous with the next, so the largest value is a segment's start
+    /// value or the value at `t_end` (exact, not sampled); a sampled trace's largest
+    /// sample (interpolation stays between samples).
+    pub fn max_until(&self, t_end: f64) -> f64 {
+        match &self.kind {
+            Kind::Sampled { values, .. } => {
+                values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            }
+            Kind::Exponential { starts, a0, .. } => starts
+                .iter()
+                .zip(a0)
+                .take_while(|(s, _)| **s <= t_end)
+                .map(|(_, a)| *a)
+                .chain(std::iter::once(self.value(t_end)))
+                .chain(a0.first().copied())
+                .fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+
     /// Activation at time `t` (s).
     #[inline]
     pub fn value(&self, t: f64) -> f64 {

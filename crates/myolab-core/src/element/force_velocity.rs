@@ -199,7 +199,9 @@ impl BluemelForceVelocity {
         v_max_neg: f64,
     ) -> Result<Self, ParamError> {
         positive("gompertz_a", gompertz_a)?;
-        crate::finite("gompertz_b", gompertz_b)?;
+        // B is the activation at the Gompertz factor's inflection: below zero, a muscle
+        // without activation would already carry a large part of its force
+        crate::non_negative("gompertz_b", gompertz_b)?;
         positive("c_pos", c_pos)?;
         if !(c_neg.is_finite() && c_neg < -1.0) {
             return Err(ParamError::new(

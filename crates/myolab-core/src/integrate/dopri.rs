@@ -16,6 +16,7 @@ pub struct DormandPrince {
     h_min: f64,
     h_max: f64,
     h: f64,
+    max_steps: u64,
     stats: Stats,
 }
 
@@ -27,8 +28,33 @@ impl DormandPrince {
             h_min: 1e-12,
             h_max: positive("max_step_s", h_max_s)?,
             h: 0.0,
+            max_steps: crate::limits::MAX_ADAPTIVE_STEPS,
             stats: Stats::default(),
         })
+    }
+
+    /// Stop with [`SimError::TooManySteps`] after `max_steps` accepted steps (default
+    /// [`crate::limits::MAX_ADAPTIVE_STEPS`]): a run whose tolerance asks for steps near
+    /// `h_min` over a long duration would otherwise run for hours.
+    pub fn with_max_steps(mut self, max_steps: u64) -> Result<Self, ParamError> {
+        if max_steps == 0 {
+            return Err(ParamError::new("max_steps", 0.0, "must be at least 1"));
+        }
+        self.max_steps = max_steps;
+        Ok(self)
+    }
+
+    /// Count an accepted step ending at `t`.
+    #[inline]
+    fn accepted(&mut self, t: f64) -> Result<(), SimError> {
+        self.stats.steps += 1;
+        if self.stats.steps > self.max_steps {
+            return Err(SimError::TooManySteps {
+                t_s: t,
+                max_steps: self.max_steps,
+            });
+        }
+        Ok(())
     }
 }
 
@@ -243,7 +269,7 @@ impl DormandPrince {
             y = yn;
             k1 = k7;
             t = t_new;
-            self.stats.steps += 1;
+            self.accepted(t)?;
             if !last || factor < 1.0 {
                 self.h = (h * factor).min(self.h_max);
             }
@@ -279,7 +305,7 @@ impl<const N: usize> Integrator<N> for DormandPrince {
             if err <= 1.0 && err.is_finite() {
                 *y = yn;
                 t = if last { t1 } else { t + h };
-                self.stats.steps += 1;
+                self.accepted(t)?;
                 if !last || factor < 1.0 {
                     self.h = (h * factor).min(self.h_max);
                 }

@@ -47,6 +47,9 @@ fn advance_fixed<const N: usize, S: OdeSystem<N>>(
 }
 
 impl<const N: usize> Integrator<N> for Rk4 {
+    fn fixed_step_s(&self) -> Option<f64> {
+        Some(self.max_step_s)
+    }
     fn advance<S: OdeSystem<N>>(
         &mut self,
         sys: &mut S,
@@ -95,6 +98,9 @@ impl Heun {
 }
 
 impl<const N: usize> Integrator<N> for Heun {
+    fn fixed_step_s(&self) -> Option<f64> {
+        Some(self.max_step_s)
+    }
     fn advance<S: OdeSystem<N>>(
         &mut self,
         sys: &mut S,

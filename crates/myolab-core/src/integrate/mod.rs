@@ -82,6 +82,13 @@ pub trait Integrator<const N: usize> {
     ) -> Result<(), SimError>;
 
     fn stats(&self) -> Stats;
+
+    /// The fixed step of a fixed-step method (so that a run's step count can be checked
+    /// before it starts, [`crate::limits::fixed_steps`]); `None` for adaptive methods,
+    /// which bound their own step count.
+    fn fixed_step_s(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Number of equal internal steps of at most `max_step` that cover `[t0, t1]`.

@@ -110,6 +110,9 @@ impl Sdirk2 {
 }
 
 impl<const N: usize> Integrator<N> for Sdirk2 {
+    fn fixed_step_s(&self) -> Option<f64> {
+        Some(self.max_step_s)
+    }
     fn advance<S: OdeSystem<N>>(
         &mut self,
         sys: &mut S,

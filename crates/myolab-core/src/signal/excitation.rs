@@ -51,6 +51,28 @@ impl Excitation {
         Ok(Self { starts, values })
     }
 
+    /// Refuse a pulse width at least as long as the shortest interval between two stimuli
+    /// of `spikes`: the pulses would merge into one long excitation (a 0.5 s pulse at
+    /// 100 Hz is a constant excitation, not a train). [`Self::from_spikes`] merges such
+    /// pulses (as a stimulator would); callers that take the width from a user check it here.
+    pub fn check_pulse_width(spikes: &SpikeTrain, width_s: f64) -> Result<(), ParamError> {
+        positive("pulse_width_s", width_s)?;
+        let shortest = spikes
+            .times_s()
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|&d| d > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        if width_s >= shortest {
+            return Err(ParamError::new(
+                "pulse_width_s",
+                width_s,
+                "must be shorter than the shortest interval between stimuli",
+            ));
+        }
+        Ok(())
+    }
+
     /// Unit pulses of `width_s` for every spike, snapped to a grid of step `grid_dt_s`.
     pub fn from_spikes(
         spikes: &SpikeTrain,

@@ -41,10 +41,41 @@ pub enum LengthProgram {
     },
 }
 
+/// A muscle(-tendon) length must be positive: every model's curves are undefined at or
+/// below zero length (and a negative length gives forces of 1e9 mN, not an error).
+fn length(field: &'static str, value: f64) -> Result<f64, ParamError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ParamError::new(
+            field,
+            value,
+            "a muscle length must be finite and > 0 mm",
+        ))
+    }
+}
+
+/// An excursion `field` = `value` (≥ 0) about a positive `operating_mm` that must keep
+/// the length above zero.
+fn excursion(operating_mm: f64, field: &'static str, value: f64) -> Result<(), ParamError> {
+    length("operating_mm", operating_mm)?;
+    non_negative(field, value)?;
+    if operating_mm - value <= 0.0 {
+        return Err(ParamError::new(
+            field,
+            value,
+            "takes the length to zero or below (it must be less than operating_mm)",
+        ));
+    }
+    Ok(())
+}
+
 impl LengthProgram {
+    /// Every constructor refuses a program that reaches a length at or below zero; `field`
+    /// names the parameter that takes it there.
     pub fn constant(length_mm: f64) -> Result<Self, ParamError> {
         Ok(Self::Constant {
-            length_mm: finite("length_mm", length_mm)?,
+            length_mm: length("length_mm", length_mm)?,
         })
     }
 
@@ -55,8 +86,8 @@ impl LengthProgram {
         start_s: f64,
     ) -> Result<Self, ParamError> {
         Ok(Self::Ramp {
-            start_mm: finite("start_mm", start_mm)?,
-            end_mm: finite("end_mm", end_mm)?,
+            start_mm: length("start_mm", start_mm)?,
+            end_mm: length("end_mm", end_mm)?,
             speed_mm_s: positive("speed_mm_per_s", speed_mm_s)?,
             start_s: non_negative("start_s", start_s)?,
         })
@@ -70,9 +101,10 @@ impl LengthProgram {
         phase_rad: f64,
         start_s: f64,
     ) -> Result<Self, ParamError> {
+        excursion(operating_mm, "amplitude_mm", amplitude_mm)?;
         Ok(Self::Sine {
-            operating_mm: finite("operating_mm", operating_mm)?,
-            amplitude_mm: non_negative("amplitude_mm", amplitude_mm)?,
+            operating_mm,
+            amplitude_mm,
             frequency_hz: positive("frequency_hz", frequency_hz)?,
             cycles: positive("cycles", cycles)?,
             phase_rad: finite("phase_deg", phase_rad)?,
@@ -83,6 +115,13 @@ impl LengthProgram {
     /// A sampled trace: times strictly increasing, at least two samples, all finite.
     pub fn sampled(times_s: Vec<f64>, lengths_mm: Vec<f64>) -> Result<Self, ParamError> {
         check_samples("length", &times_s, &lengths_mm)?;
+        if let Some(&l) = lengths_mm.iter().find(|&&l| l <= 0.0) {
+            return Err(ParamError::new(
+                "length_samples",
+                l,
+                "a muscle length must be > 0 mm",
+            ));
+        }
         Ok(Self::Sampled {
             times_s,
             lengths_mm,
@@ -231,8 +270,7 @@ impl BandLimitedNoise {
         seed: u64,
         start_s: f64,
     ) -> Result<Self, ParamError> {
-        finite("operating_mm", operating_mm)?;
-        non_negative("peak_mm", peak_mm)?;
+        excursion(operating_mm, "peak_mm", peak_mm)?;
         positive("bandwidth_hz", bandwidth_hz)?;
         positive("duration_s", duration_s)?;
         non_negative("start_s", start_s)?;
@@ -245,7 +283,9 @@ impl BandLimitedNoise {
             ));
         }
         let min_points = (16.0 * bandwidth_hz * duration_s).max(1000.0 * duration_s);
-        let n = (min_points.ceil() as usize).next_power_of_two();
+        let field = if bandwidth_hz > 62.5 { "bandwidth_hz" } else { "duration_s" };
+        let value = if field == "bandwidth_hz" { bandwidth_hz } else { duration_s };
+        let n = crate::limits::signal_points(field, value, min_points)?.next_power_of_two();
         let mut planner = RealFftPlanner::<f64>::new();
         let c2r = planner.plan_fft_inverse(n);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -389,9 +429,35 @@ mod tests {
     }
 
     #[test]
+    fn programs_that_reach_zero_length_are_refused_with_their_key() {
+        assert_eq!(LengthProgram::constant(-1.0).unwrap_err().field, "length_mm");
+        assert_eq!(LengthProgram::ramp(1.65, -5.0, 1.0, 0.0).unwrap_err().field, "end_mm");
+        assert_eq!(
+            LengthProgram::sine(1.65, 500.0, 1.0, 1.0, 0.0, 0.0).unwrap_err().field,
+            "amplitude_mm"
+        );
+        assert_eq!(
+            BandLimitedNoise::new(5.0, 8.0, 5.0, 1.0, 1, 0.0).unwrap_err().field,
+            "peak_mm"
+        );
+        assert_eq!(
+            LengthProgram::sampled(vec![0.0, 1.0], vec![1.0, 0.0]).unwrap_err().field,
+            "length_samples"
+        );
+        assert_eq!(
+            BandLimitedNoise::new(57.0, 8.0, 1e9, 2.0, 1, 0.0).unwrap_err().field,
+            "bandwidth_hz"
+        );
+        assert_eq!(
+            BandLimitedNoise::new(57.0, 8.0, 5.0, 1e9, 1, 0.0).unwrap_err().field,
+            "duration_s"
+        );
+    }
+
+    #[test]
     fn band_limited_velocity_scales_with_bandwidth() {
-        let slow = BandLimitedNoise::new(0.0, 4.0, 2.5, 8.0, 3, 0.0).unwrap();
-        let fast = BandLimitedNoise::new(0.0, 4.0, 10.0, 8.0, 3, 0.0).unwrap();
+        let slow = BandLimitedNoise::new(57.0, 4.0, 2.5, 8.0, 3, 0.0).unwrap();
+        let fast = BandLimitedNoise::new(57.0, 4.0, 10.0, 8.0, 3, 0.0).unwrap();
         let ratio = fast.rms_velocity_mm_s() / slow.rms_velocity_mm_s();
         assert!(ratio > 2.5 && ratio < 6.0, "ratio {ratio}");
     }

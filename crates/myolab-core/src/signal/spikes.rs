@@ -16,6 +16,10 @@ pub struct SpikeTrain {
 pub enum SpikeError {
     #[error("spike {index}: time {value} s is not finite")]
     NotFinite { index: usize, value: f64 },
+    #[error("spike {index}: time {value} s is before the start of the run (t = 0)")]
+    Negative { index: usize, value: f64 },
+    #[error("{count} stimuli: more than the limit of 1e6 (docs/reliability.md)")]
+    TooMany { count: usize },
     #[error("spike {index}: time {value} s is earlier than the spike before it ({previous} s)")]
     NotSorted {
         index: usize,
@@ -25,11 +29,22 @@ pub enum SpikeError {
 }
 
 impl SpikeTrain {
-    /// Accept a list of spike times; they must be finite and non-decreasing.
+    /// Accept a list of spike times; they must be finite, at or after t = 0 (a spike
+    /// before the run would act on a state that does not exist yet: the exact activation
+    /// solution would start below zero) and non-decreasing, and at most
+    /// [`crate::limits::MAX_SPIKES`] of them.
     pub fn from_times(times_s: Vec<f64>) -> Result<Self, SpikeError> {
+        if times_s.len() as f64 > crate::limits::MAX_SPIKES {
+            return Err(SpikeError::TooMany {
+                count: times_s.len(),
+            });
+        }
         for (i, &t) in times_s.iter().enumerate() {
             if !t.is_finite() {
                 return Err(SpikeError::NotFinite { index: i, value: t });
+            }
+            if t < 0.0 {
+                return Err(SpikeError::Negative { index: i, value: t });
             }
             if i > 0 && t < times_s[i - 1] {
                 return Err(SpikeError::NotSorted {
@@ -47,6 +62,7 @@ impl SpikeTrain {
         positive("rate_hz", rate_hz)?;
         non_negative("start_s", start_s)?;
         check_window(start_s, stop_s)?;
+        crate::limits::spikes(rate_hz, stop_s - start_s)?;
         let n = ((stop_s - start_s) * rate_hz - 1e-9).ceil().max(0.0) as usize;
         Ok(Self {
             times_s: (0..n).map(|k| start_s + k as f64 / rate_hz).collect(),
@@ -56,8 +72,10 @@ impl SpikeTrain {
     /// Random-interval train with mean rate `rate_hz`: the first spike at `start_s`, then
     /// intervals drawn from a gamma distribution with mean `1/rate_hz` and coefficient of
     /// variation `cv` (shape `1/cv²`, scale `cv²/rate_hz`; `cv = 1` is a Poisson train,
-    /// `cv = 0` the constant-rate train). The generator is ChaCha8 seeded with `seed`, so a
-    /// seed always gives the same train on every machine.
+    /// `cv = 0` the constant-rate train; `cv` at most [`crate::limits::MAX_CV`]). The
+    /// generator is ChaCha8 seeded with `seed`, so a seed always gives the same train on
+    /// every machine. The expected count, `rate_hz·(stop_s − start_s)`, is checked against
+    /// [`crate::limits::MAX_SPIKES`] first, and the draw stops at that limit.
     pub fn random_interval(
         rate_hz: f64,
         cv: f64,
@@ -67,8 +85,16 @@ impl SpikeTrain {
     ) -> Result<Self, ParamError> {
         positive("rate_hz", rate_hz)?;
         non_negative("cv", cv)?;
+        if cv > crate::limits::MAX_CV {
+            return Err(ParamError::new(
+                "cv",
+                cv,
+                "must be at most 2 (the interval distribution is no longer a spike train)",
+            ));
+        }
         non_negative("start_s", start_s)?;
         check_window(start_s, stop_s)?;
+        crate::limits::spikes(rate_hz, stop_s - start_s)?;
         if cv == 0.0 {
             return Self::constant_rate(rate_hz, start_s, stop_s);
         }
@@ -79,6 +105,13 @@ impl SpikeTrain {
         let mut times = Vec::new();
         let mut t = start_s;
         while t < stop_s {
+            if times.len() as f64 >= crate::limits::MAX_SPIKES {
+                return Err(ParamError::new(
+                    "rate_hz",
+                    rate_hz,
+                    "drew more than 1e6 stimuli over the train (docs/reliability.md)",
+                ));
+            }
             times.push(t);
             t += gamma.sample(&mut rng);
         }
@@ -152,6 +185,30 @@ mod tests {
         // 6000 intervals: standard errors ~0.4 % on the mean and ~1 % on the CV
         assert!((1.0 / mean - 30.0).abs() < 0.5, "rate {}", 1.0 / mean);
         assert!((sd / mean - 0.3).abs() < 0.015, "cv {}", sd / mean);
+    }
+
+    #[test]
+    fn sizes_and_times_outside_the_domain_are_refused() {
+        assert_eq!(
+            SpikeTrain::constant_rate(1e9, 0.0, 1.0).unwrap_err().field,
+            "rate_hz"
+        );
+        assert_eq!(
+            SpikeTrain::random_interval(10.0, 1e6, 0.0, 1.0, 1).unwrap_err().field,
+            "cv"
+        );
+        assert_eq!(
+            SpikeTrain::random_interval(10.0, 1000.0, 0.0, 0.8, 1).unwrap_err().field,
+            "cv"
+        );
+        assert!(SpikeTrain::random_interval(10.0, 2.0, 0.0, 0.8, 1).is_ok());
+        assert_eq!(
+            SpikeTrain::from_times(vec![-0.01, 0.1]).unwrap_err(),
+            SpikeError::Negative {
+                index: 0,
+                value: -0.01
+            }
+        );
     }
 
     #[test]
