@@ -1,5 +1,6 @@
 //! `myolab`: build, simulate, fit and validate Hill-type muscle models.
 
+mod analyze_cmd;
 mod bluemel_cmd;
 mod demo;
 mod experiment;
@@ -9,6 +10,7 @@ mod osim_cmd;
 mod perreault_cmd;
 mod plan;
 mod plot;
+mod plot_cmd;
 mod recordings_cmd;
 mod run;
 mod screen_cmd;
@@ -67,6 +69,9 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         select: recordings_cmd::Selection,
+        /// Keep unused channels (no unit, all zero), which are left out by default.
+        #[arg(long)]
+        all_channels: bool,
         #[arg(long)]
         json: bool,
     },
@@ -125,6 +130,20 @@ enum Command {
     /// Simulate a muscle of an OpenSim .osim model (Thelen2003, Millard2012, DeGroote2016)
     /// under a prescribed muscle-tendon length and excitation.
     Osim(osim_cmd::OsimArgs),
+    /// Draw recordings: length and force on one time axis, stimuli marked.
+    Plot {
+        /// Recordings (any format the readers take).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Figure (SVG; default: the first file's name with .svg, in this folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// A lab's analyses of lever recordings: twitch kinetics, work loops (as workloopR).
+    Analyze {
+        #[command(subcommand)]
+        kind: analyze_cmd::AnalyzeKind,
+    },
     /// Run both seed models under the papers' protocols and write traces and figures.
     Demo {
         #[arg(long, default_value = "out/demo")]
@@ -205,6 +224,8 @@ fn dispatch(cli: Cli) -> Result<()> {
         } => simulate_cmd(&experiment, &out, plot.as_deref(), json),
         Command::Models { json } => models_cmd::print(json),
         Command::Demo { out, json } => demo::run(&out, json),
+        Command::Analyze { kind } => analyze_cmd::analyze_cmd(&kind),
+        Command::Plot { files, out } => plot_cmd::plot_cmd(&files, out.as_deref()),
         Command::Osim(args) => osim_cmd::osim_cmd(&args),
         Command::Study {
             study:
@@ -260,8 +281,9 @@ fn dispatch(cli: Cli) -> Result<()> {
             file,
             out,
             select,
+            all_channels,
             json,
-        } => recordings_cmd::import_cmd(&file, &out, &select, json),
+        } => recordings_cmd::import_cmd(&file, &out, &select, all_channels, json),
     }
 }
 

@@ -104,6 +104,12 @@ pub struct TrialCfg {
     pub columns: BTreeMap<String, String>,
     #[serde(default)]
     pub units: BTreeMap<String, String>,
+    /// Gear ratio of the lever (force × G, length ÷ G), any format.
+    #[serde(default)]
+    pub gear_ratio: Option<f64>,
+    /// Multiply the recorded length by −1, any format.
+    #[serde(default)]
+    pub invert_position: bool,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -279,6 +285,8 @@ impl Plan {
                 trial: t.trial.clone(),
                 columns: t.columns.clone(),
                 units: t.units.clone(),
+                gear_ratio: t.gear_ratio,
+                invert_position: t.invert_position,
             };
             let rec = myolab_io::open::read_recording(&path, &map)?;
             for w in &rec.header.warnings {
@@ -293,14 +301,16 @@ impl Plan {
                     t.name
                 )
             })?;
-            if finfo.unit != "N" {
-                bail!(
-                    "{}: trial `{}`: force is in {}, the two-element model works in N",
+            // a unit is a conversion, not an error: the two-element model works in N
+            let to_n = match finfo.unit.as_str() {
+                "N" => 1.0,
+                "mN" => 1e-3,
+                u => bail!(
+                    "{}: trial `{}`: force in `{u}` cannot be converted to N",
                     path.display(),
-                    t.name,
-                    finfo.unit
-                );
-            }
+                    t.name
+                ),
+            };
             let (_, length) = rec.channel(Role::Length).ok_or_else(|| {
                 anyhow!(
                     "{}: trial `{}` has no length channel",
@@ -316,7 +326,7 @@ impl Plan {
                     name: t.name.clone(),
                     time_s: rec.time_s.clone(),
                     length_mm: length.to_vec(),
-                    force_n: force.to_vec(),
+                    force_n: force.iter().map(|f| f * to_n).collect(),
                     smooth_length_mm: s.values,
                     velocity_mm_per_s: s.derivatives,
                 },

@@ -28,6 +28,12 @@ pub struct Columns {
     /// Unit for a role whose header has none, as `role=unit`.
     #[arg(long = "unit", value_name = "ROLE=UNIT")]
     pub unit: Vec<String>,
+    /// Gear ratio G of the lever arm (any format): force × G, length ÷ G.
+    #[arg(long)]
+    pub gear_ratio: Option<f64>,
+    /// Multiply length by −1 (any format).
+    #[arg(long)]
+    pub invert_position: bool,
 }
 
 impl Selection {
@@ -64,6 +70,10 @@ impl Columns {
                 target.insert(k.trim().to_string(), v.trim().to_string());
             }
         }
+        if self.gear_ratio.is_some() {
+            map.gear_ratio = self.gear_ratio;
+        }
+        map.invert_position |= self.invert_position;
         Ok(map)
     }
 }
@@ -122,13 +132,19 @@ pub fn inspect_cmd(file: &Path, sel: &Selection, json: bool) -> Result<()> {
     Ok(())
 }
 
-pub fn import_cmd(file: &Path, out: &Path, sel: &Selection, json: bool) -> Result<()> {
+pub fn import_cmd(
+    file: &Path,
+    out: &Path,
+    sel: &Selection,
+    all_channels: bool,
+    json: bool,
+) -> Result<()> {
     myolab_io::output::Outputs::new()
         .reads("recording", file)
         .maybe_reads("--columns", sel.map_file())
         .file("--out", out)
         .check()?;
-    let r = import(file, &sel.map()?, out)?;
+    let r = import(file, &sel.map()?, out, all_channels)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {

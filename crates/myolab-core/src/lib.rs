@@ -21,6 +21,7 @@
 //! Nothing in this crate reads files, prints or spawns threads.
 
 pub mod activation;
+pub mod analysis;
 pub mod boundary;
 pub mod element;
 pub mod error;

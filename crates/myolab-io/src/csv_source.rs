@@ -46,6 +46,20 @@ pub struct ColumnMap {
     pub columns: BTreeMap<String, String>,
     #[serde(default)]
     pub units: BTreeMap<String, String>,
+    /// Gear ratio of the lever arm, for every format (workloopR's `fix_GR`): force × G,
+    /// length ÷ G.
+    #[serde(default)]
+    pub gear_ratio: Option<f64>,
+    /// Multiply length by −1, for every format (workloopR's `invert_position`).
+    #[serde(default)]
+    pub invert_position: bool,
+}
+
+impl ColumnMap {
+    /// Whether the map selects columns, trials or units: that is for CSV files only.
+    pub fn selects_columns(&self) -> bool {
+        self.trial.is_some() || !self.columns.is_empty() || !self.units.is_empty()
+    }
 }
 
 struct Selected {

@@ -510,3 +510,38 @@ impl<R: BufRead> RowSource for DdfSource<R> {
             .collect()
     }
 }
+
+/// Write a `.ddf` file laid out as a DMC 5.x lever writes it at `rate_hz`: position on
+/// `AI0` (mm, 1 mm/V), force on `AI1` (mN, 500 mN/V), an analogue stimulus monitor on `AI2`
+/// (TTL, 0.2/V), unused inputs `AI3`…`AI7` without units, outputs `AO0`/`AO1`, the digital
+/// `Stim` column, and the all-zero end-of-file marker row. `protocol` is the protocol table
+/// (tab-separated lines). For tests, benchmarks and examples: the layout of real files
+/// without their data.
+pub fn write_lever_file(
+    w: &mut dyn std::io::Write,
+    rate_hz: f64,
+    protocol: &str,
+    samples: impl IntoIterator<Item = (f64, f64, bool)>,
+) -> std::io::Result<()> {
+    writeln!(w, "DMCv5.3 Data File\nSample Frequency (Hz): {rate_hz}\nReference Area: NaN sq. mm\nReference Force: NaN mN\nReference Length: NaN mm\nCalibration Data:")?;
+    writeln!(w, "Channel\tAI0\tAI1\tAI2\tAI3\tAI4\tAI5\tAI6\tAI7\tAO0\tAO1")?;
+    writeln!(w, "Units\tmm\tmN\tTTL\t\t\t\t\t\tmm\tmN")?;
+    writeln!(w, "Scale (units/V)\t1.000000\t500.000000\t0.200000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t1.000000\t500.000000")?;
+    writeln!(w, "Offset (volts)\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000")?;
+    writeln!(w, "TADs\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000")?;
+    writeln!(w, "Test Comments:\n\n\nProtocol Array:\n\n{protocol}\n\n\nTest Data in Volts:\n")?;
+    writeln!(w, "Sample\tAI0\tAI1\tAI2\tAI3\tAI4\tAI5\tAI6\tAI7\tAO0\tAO1\tStim")?;
+    let mut k = 0usize;
+    for (x, f, stim) in samples {
+        // the monitor reads about 4 V during a pulse, with a little noise
+        let monitor = if stim { 4.0 } else { 0.0 } + 0.001 * ((k % 7) as f64 - 3.0);
+        writeln!(
+            w,
+            "{k}\t{x:.6}\t{:.6}\t{monitor:.6}\t0.000403\t-0.019597\t-0.002823\t-0.007662\t-0.003468\t0.000000\t0.000000\t{}",
+            f / 500.0,
+            stim as u8
+        )?;
+        k += 1;
+    }
+    writeln!(w, "{k}\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0")
+}

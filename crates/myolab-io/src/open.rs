@@ -55,11 +55,89 @@ pub fn open_reader<R: BufRead + 'static>(
     format: Format,
     map: &ColumnMap,
 ) -> Result<Box<dyn RowSource>, IoError> {
-    Ok(match format {
+    if format != Format::Csv && map.selects_columns() {
+        // options that do not apply are refused, never silently ignored
+        return Err(IoError::Content {
+            path: path.into(),
+            what: format!(
+                "trial, column and unit selections (--trial, --column, --unit, --columns) apply to CSV files; this is {}, whose channels and units come from the file",
+                match format {
+                    Format::AuroraDdf => "an Aurora .ddf file",
+                    _ => "an OpenSim storage file",
+                }
+            ),
+        });
+    }
+    let source: Box<dyn RowSource> = match format {
         Format::AuroraDdf => Box::new(DdfSource::new(reader, path)?),
         Format::OpensimStorage => Box::new(StoSource::new(reader, path)?),
         Format::Csv => Box::new(CsvSource::new(reader, path, map)?),
-    })
+    };
+    Corrected::wrap(source, map)
+}
+
+/// The gear ratio and position sign of a [`ColumnMap`], applied to any source: force
+/// channels × G, length channels ÷ G (and × −1 when inverted), stated in the header's
+/// metadata. The one place these corrections are made.
+struct Corrected {
+    inner: Box<dyn RowSource>,
+    header: Header,
+    factors: Vec<f64>,
+}
+
+impl Corrected {
+    fn wrap(inner: Box<dyn RowSource>, map: &ColumnMap) -> Result<Box<dyn RowSource>, IoError> {
+        let g = map.gear_ratio.unwrap_or(1.0);
+        if !(g.is_finite() && g > 0.0) {
+            return Err(IoError::Content {
+                path: inner.header().path.clone(),
+                what: format!("gear ratio {g}: must be finite and > 0"),
+            });
+        }
+        if g == 1.0 && !map.invert_position {
+            return Ok(inner);
+        }
+        let sign = if map.invert_position { -1.0 } else { 1.0 };
+        let mut header = inner.header().clone();
+        let factors = header
+            .channels
+            .iter()
+            .map(|c| match c.role {
+                Role::Force | Role::ForceCommand => g,
+                Role::Length | Role::LengthCommand | Role::Velocity => sign / g,
+                _ => 1.0,
+            })
+            .collect();
+        header.metadata.insert("gear_ratio".into(), g.to_string());
+        if map.invert_position {
+            header
+                .metadata
+                .insert("position_inverted".into(), "true".into());
+        }
+        Ok(Box::new(Self {
+            inner,
+            header,
+            factors,
+        }))
+    }
+}
+
+impl RowSource for Corrected {
+    fn header(&self) -> &Header {
+        &self.header
+    }
+    fn next_row(&mut self, row: &mut Vec<f64>) -> Result<bool, IoError> {
+        if !self.inner.next_row(row)? {
+            return Ok(false);
+        }
+        for (v, f) in row[1..].iter_mut().zip(&self.factors) {
+            *v *= f;
+        }
+        Ok(true)
+    }
+    fn final_warnings(&mut self) -> Vec<String> {
+        self.inner.final_warnings()
+    }
 }
 
 /// Read a whole recording into memory.
@@ -275,10 +353,45 @@ impl OutFormat {
 /// Convert a recording to the toolkit's recording CSV (or a storage file), streaming.
 /// Columns: `time_s`, then each channel by role and unit. A multi-trial CSV needs a trial.
 /// Storage files declare their row count first, so for `.sto` the input is read twice.
-pub fn import(input: &Path, map: &ColumnMap, out: &Path) -> Result<Imported, IoError> {
+pub fn import(
+    input: &Path,
+    map: &ColumnMap,
+    out: &Path,
+    all_channels: bool,
+) -> Result<Imported, IoError> {
     let out_format = OutFormat::from_path(out)?;
     let mut source = open(input, map)?;
-    let header = source.header().clone();
+    let mut header = source.header().clone();
+    // unused inputs (no unit, all zero: lever files list every input) are left out unless
+    // asked for; finding them takes a first pass over the data
+    let candidates: Vec<usize> = (0..header.channels.len())
+        .filter(|&i| header.channels[i].role == Role::Other && header.channels[i].unit == "?")
+        .collect();
+    let mut keep: Vec<bool> = vec![true; header.channels.len()];
+    let mut left_out = Vec::new();
+    if !all_channels && !candidates.is_empty() {
+        let mut probe = open(input, map)?;
+        let mut zero = vec![true; candidates.len()];
+        let mut row = Vec::new();
+        while probe.next_row(&mut row)? {
+            for (z, &i) in zero.iter_mut().zip(&candidates) {
+                *z &= row[1 + i] == 0.0;
+            }
+        }
+        for (z, &i) in zero.iter().zip(&candidates) {
+            if *z {
+                keep[i] = false;
+                left_out.push(header.channels[i].name.clone());
+            }
+        }
+    }
+    header.channels = header
+        .channels
+        .iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(c, _)| c.clone())
+        .collect();
     let trials: std::collections::BTreeSet<_> = header
         .channels
         .iter()
@@ -378,7 +491,8 @@ pub fn import(input: &Path, map: &ColumnMap, out: &Path) -> Result<Imported, IoE
                 }
             }
             line.clear();
-            for (i, v) in row.iter().enumerate() {
+            let kept = std::iter::once(&true).chain(keep.iter());
+            for (i, v) in row.iter().zip(kept).filter(|(_, k)| **k).map(|(v, _)| v).enumerate() {
                 if i > 0 {
                     line.push_str(delim);
                 }
@@ -407,6 +521,12 @@ pub fn import(input: &Path, map: &ColumnMap, out: &Path) -> Result<Imported, IoE
     written?;
     let mut warnings = header.warnings.clone();
     warnings.extend(source.final_warnings());
+    if !left_out.is_empty() {
+        warnings.push(format!(
+            "left out unused channels (no unit, all zero): {}; --all-channels keeps them",
+            left_out.join(", ")
+        ));
+    }
     Ok(Imported {
         format: header.format,
         out_format: if out_format == OutFormat::Csv {

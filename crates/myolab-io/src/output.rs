@@ -87,6 +87,14 @@ impl Outputs {
         }
     }
 
+    /// An optional output folder.
+    pub fn maybe_dir(self, what: impl Into<String>, path: Option<&Path>) -> Self {
+        match path {
+            Some(p) => self.dir(what, p),
+            None => self,
+        }
+    }
+
     /// An output folder that the command owns whole (written through a [`StagedDir`]).
     pub fn dir(mut self, what: impl Into<String>, path: &Path) -> Self {
         self.dirs.push(Named {

@@ -210,6 +210,9 @@ pub fn protocol_stimulus_times(
                 } else {
                     1.0
                 };
+                if *pulses == 0 {
+                    continue;
+                }
                 let count = cycles * *pulses as f64;
                 if !(count.is_finite() && count <= myolab_core::limits::MAX_SPIKES) {
                     return Err(format!(
@@ -514,7 +517,7 @@ mod tests {
                     let until = if cycle > 0.0 { stop_t.max(sine_end) } else { stop_t }.min(end);
                     let mut want = Vec::new();
                     let mut c = 0usize;
-                    loop {
+                    while pulses > 0 {
                         let cs = start + if cycle > 0.0 { c as f64 / cycle } else { 0.0 };
                         if c > 0 && (cs >= until || cycle == 0.0) { break; }
                         for k in 0..pulses {

@@ -63,7 +63,7 @@ fn a_trial_or_a_column_map_selects_channels() {
     assert_eq!(r.channel(Role::Length).unwrap().1[0], 6.1137);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t45.csv");
-    import(&herzog(), &map, &out).unwrap();
+    import(&herzog(), &map, &out, false).unwrap();
     let back = read_recording(&out, &ColumnMap::default()).unwrap();
     assert_eq!(back.header.metadata["trial"], "45");
     assert_eq!(back.header.metadata["source"], "figure6-7a.csv");
@@ -205,15 +205,15 @@ fn every_format_round_trips_through_csv_and_sto_exactly() {
         let original = read_recording(&src, &map).unwrap();
         let csv = dir.path().join("r.csv");
         let sto = dir.path().join("r.sto");
-        import(&src, &map, &csv).unwrap();
-        import(&src, &map, &sto).unwrap();
+        import(&src, &map, &csv, false).unwrap();
+        import(&src, &map, &sto, false).unwrap();
         let from_csv = read_recording(&csv, &ColumnMap::default()).unwrap();
         let from_sto = read_recording(&sto, &ColumnMap::default()).unwrap();
         same(&original, &from_csv);
         same(&original, &from_sto);
         // and again: the toolkit's own files are a fixed point
         let csv2 = dir.path().join("r2.csv");
-        import(&sto, &ColumnMap::default(), &csv2).unwrap();
+        import(&sto, &ColumnMap::default(), &csv2, false).unwrap();
         assert_eq!(
             std::fs::read_to_string(&csv).unwrap(),
             std::fs::read_to_string(&csv2).unwrap()
@@ -243,7 +243,7 @@ fn every_format_round_trips_through_csv_and_sto_exactly() {
 fn import_of_a_multi_trial_file_needs_a_trial_and_leaves_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.csv");
-    let e = import(&herzog(), &ColumnMap::default(), &out)
+    let e = import(&herzog(), &ColumnMap::default(), &out, false)
         .unwrap_err()
         .to_string();
     assert!(e.contains("choose one with --trial"), "{e}");

@@ -130,7 +130,7 @@ fn import_streams_too() {
     let out = dir.path().join("out.csv");
     let base = CURRENT.load(SeqCst);
     PEAK.store(base, SeqCst);
-    let r = import(&input, &ColumnMap::default(), &out).unwrap();
+    let r = import(&input, &ColumnMap::default(), &out, false).unwrap();
     let peak = PEAK.load(SeqCst) - base;
     eprintln!(
         "64 MiB import: {} samples, peak heap above baseline {} KiB",

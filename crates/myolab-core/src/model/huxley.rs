@@ -162,7 +162,8 @@ impl Huxley {
                 "must be <= 0.25 h to resolve the attachment range",
             ));
         }
-        let n = ((X_MAX - X_MIN) / p.dx_h).round() as usize;
+        // the grid is sized before it is allocated (docs/reliability.md)
+        let n = crate::limits::signal_points("dx_h", p.dx_h, ((X_MAX - X_MIN) / p.dx_h).round())?;
         let dx = (X_MAX - X_MIN) / n as f64;
         let x: Vec<f64> = (0..n).map(|i| X_MIN + (i as f64 + 0.5) * dx).collect();
         // isometric bonds at α_eff = 1: n = f/(f + g) on [0, 1]
@@ -241,8 +242,15 @@ impl Huxley {
         duration_s: f64,
         output_rate_hz: f64,
     ) -> Result<Trace, SimError> {
-        positive("duration_s", duration_s)?;
-        positive("output_rate_hz", output_rate_hz)?;
+        crate::limits::output_samples(duration_s, output_rate_hz)?;
+        // every step updates the whole grid: the work is steps × grid points
+        crate::limits::count(
+            "dt_s",
+            self.p.dt_s,
+            duration_s / self.p.dt_s * self.x.len() as f64,
+            crate::limits::MAX_FIXED_STEPS * 10.0,
+            "gives more than 2e9 grid updates over the duration (docs/reliability.md)",
+        )?;
         let p = &self.p;
         let dt = p.dt_s;
         let dx = self.dx();
