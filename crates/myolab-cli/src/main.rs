@@ -46,6 +46,10 @@ enum Command {
         /// Print a machine-readable summary on standard output.
         #[arg(long)]
         json: bool,
+        /// Refuse (no output, non-zero exit) a run whose explicit integrator went beyond its
+        /// stability limit, instead of warning.
+        #[arg(long)]
+        strict: bool,
     },
     /// List every model, its parameters, units, defaults and sources.
     Models {
@@ -221,7 +225,8 @@ fn dispatch(cli: Cli) -> Result<()> {
             out,
             plot,
             json,
-        } => simulate_cmd(&experiment, &out, plot.as_deref(), json),
+            strict,
+        } => simulate_cmd(&experiment, &out, plot.as_deref(), json, strict),
         Command::Models { json } => models_cmd::print(json),
         Command::Demo { out, json } => demo::run(&out, json),
         Command::Analyze { kind } => analyze_cmd::analyze_cmd(&kind),
@@ -394,7 +399,13 @@ pub fn study_folder(
     Ok(folder)
 }
 
-fn simulate_cmd(path: &Path, out: &Path, plot_path: Option<&Path>, json: bool) -> Result<()> {
+fn simulate_cmd(
+    path: &Path,
+    out: &Path,
+    plot_path: Option<&Path>,
+    json: bool,
+    strict: bool,
+) -> Result<()> {
     let (exp, text) = load_experiment(path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     myolab_io::output::Outputs::new()
@@ -404,8 +415,13 @@ fn simulate_cmd(path: &Path, out: &Path, plot_path: Option<&Path>, json: bool) -
         .maybe_file("--plot", plot_path)
         .check()?;
     let result = run::run_experiment(&exp, dir).map_err(|e| locate_error(path, &text, e))?;
+    if strict {
+        if let Some(st) = &result.sim.stability {
+            anyhow::bail!("{}: {st} (refused: --strict)", path.display());
+        }
+    }
     for w in &result.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}: {w}", path.display());
     }
     myolab_io::trace_csv::write_trace_csv(out, &result.sim.trace)?;
     if let Some(p) = plot_path {

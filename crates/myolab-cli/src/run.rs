@@ -46,6 +46,9 @@ pub struct Summary {
     pub stats: Stats,
     pub stimulus_count: usize,
     pub lever_switches_s: Vec<f64>,
+    /// What the user should know: short inputs, an explicit method beyond its stability
+    /// limit.
+    pub warnings: Vec<String>,
 }
 
 fn integrate_with<const N: usize, M: MuscleModel<N>>(
@@ -199,6 +202,10 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
             serde_json::json!(col.last().copied().unwrap_or(f64::NAN)),
         );
     }
+    let mut warnings = inputs.warnings.clone();
+    if let Some(st) = &sim.stability {
+        warnings.push(st.to_string());
+    }
     let summary = Summary {
         name: exp.name.clone().unwrap_or_else(|| "experiment".into()),
         model: format!("{:?}", exp.model.kind).to_lowercase(),
@@ -212,9 +219,10 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
         stats: sim.stats,
         stimulus_count: inputs.spikes.as_ref().map_or(0, |s| s.len()),
         lever_switches_s: sim.lever_switches_s.clone(),
+        warnings: warnings.clone(),
     };
     Ok(RunOutput {
-        warnings: inputs.warnings.clone(),
+        warnings,
         spikes: inputs
             .spikes
             .map(|s| s.times_s().to_vec())

@@ -637,3 +637,49 @@ fn item20_ddf_sample_gaps_and_fractions_are_errors_and_screen_lists_trial_once()
     let help = String::from_utf8_lossy(&o.stdout);
     assert_eq!(help.matches("--trial ").count(), 1, "{help}");
 }
+
+/// Issue 18 item 1: the burst example with its activation scaled up to 40 (the implicit
+/// solve used to fail at 0.609 s).
+#[test]
+fn the_isotonic_burst_example_runs_with_scaling_up_to_40() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(tmp.path().join("data")).unwrap();
+    std::fs::copy(
+        repo().join("examples/data/burst-spikes.csv"),
+        tmp.path().join("data/burst-spikes.csv"),
+    )
+    .unwrap();
+    let base = std::fs::read_to_string(repo().join("examples/stick-insect-isotonic.toml")).unwrap();
+    assert!(base.contains("scaling = 3.4"));
+    for scaling in [10, 20, 30, 40] {
+        let f = tmp.path().join(format!("burst{scaling}.toml"));
+        std::fs::write(&f, base.replace("scaling = 3.4", &format!("scaling = {scaling}.0"))).unwrap();
+        let out = tmp.path().join(format!("burst{scaling}.csv"));
+        let o = run(&[os("simulate"), f.as_os_str(), os("--out"), out.as_os_str()]);
+        assert!(o.status.success(), "scaling {scaling}: {}", stderr(&o));
+    }
+}
+
+/// Issue 18 item 2: RK4 at 1 ms on the paper's ±8 mm, 5 Hz perturbation is 10.6 N off with no
+/// other sign; the run now says so (or refuses with --strict), and the stable default does not.
+#[test]
+fn an_unresolved_explicit_run_is_warned_about_and_refused_with_strict() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("examples/cat-soleus-perturbation.toml")).unwrap();
+    assert!(text.contains("step_s = 1e-4"));
+    let coarse = tmp.path().join("coarse.toml");
+    std::fs::write(&coarse, text.replace("step_s = 1e-4", "step_s = 1e-3")).unwrap();
+    let out = tmp.path().join("coarse.csv");
+    let o = run(&[os("simulate"), coarse.as_os_str(), os("--out"), out.as_os_str()]);
+    assert!(o.status.success());
+    assert!(stderr(&o).contains("warning") && stderr(&o).contains("sdirk2"), "{}", stderr(&o));
+    let strict = tmp.path().join("strict.csv");
+    let o = run(&[os("simulate"), coarse.as_os_str(), os("--out"), strict.as_os_str(), os("--strict")]);
+    assert!(!o.status.success() && stderr(&o).contains("--strict"), "{}", stderr(&o));
+    assert!(!strict.exists());
+    let fine = tmp.path().join("fine.toml");
+    std::fs::write(&fine, &text).unwrap();
+    let o = run(&[os("simulate"), fine.as_os_str(), os("--out"), tmp.path().join("fine.csv").as_os_str(), os("--strict")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}

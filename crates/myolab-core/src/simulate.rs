@@ -26,6 +26,54 @@ pub struct Simulated {
     pub stats: Stats,
     /// Times (s) at which the servo lever changed phase.
     pub lever_switches_s: Vec<f64>,
+    /// Set when an explicit fixed-step method ran beyond its stability limit.
+    pub stability: Option<Stability>,
+}
+
+/// An explicit fixed-step method that did not resolve the run: the result may be wrong
+/// (RK4 at 1 ms on the ±8 mm, 5 Hz perturbation is 10.6 N off, with no other sign).
+/// Checked at every output sample along the computed trajectory: `h·ρ(J)` from the model's
+/// Jacobian (`ρ` exact for one state, bounded by the largest absolute row sum for more)
+/// against the method's stability limit on the negative real axis; and where `h·ρ > 1` (the
+/// stiffest mode poorly resolved), step doubling: the interval is run again with half steps
+/// from the same state, and a difference above 1e-5 relative flags it. The Jacobian alone
+/// does not suffice: the wrong 1 ms trajectory stays where `h·ρ` is below the limit (up to
+/// 2.53), while the true one would not. Runs under the isotonic lever are checked by the
+/// Jacobian only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stability {
+    /// First output time at which the limit was exceeded.
+    pub first_t_s: f64,
+    /// Largest `h·ρ(J)` seen.
+    pub max_h_rho: f64,
+    pub limit: f64,
+    pub step_s: f64,
+    /// A step that keeps the largest stiffness seen within the limit (with a 10 % margin).
+    pub suggested_step_s: f64,
+}
+
+impl std::fmt::Display for Stability {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the explicit integrator at step {} s does not resolve the run from t = {} s (h·|λ| up to {:.3}, stability limit {}; full and half steps disagree or the limit is passed): the result may be wrong; use step_s <= {:.2e} s or the sdirk2 integrator",
+            self.step_s, self.first_t_s, self.max_h_rho, self.limit, self.suggested_step_s
+        )
+    }
+}
+
+/// Step doubling: full and half steps over an output interval may differ by this much
+/// (relative to `1 + |y|`) before the step is called unresolved.
+const DOUBLING_TOL: f64 = 1e-5;
+
+/// `ρ(J)` for one state, else the largest absolute row sum (an upper bound of it).
+fn spectral_bound<const N: usize>(j: &[[f64; N]; N]) -> f64 {
+    if N == 1 {
+        return j[0][0].abs();
+    }
+    j.iter()
+        .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
 }
 
 /// Where the drive of the current interval comes from.
@@ -161,9 +209,12 @@ pub fn simulate<const N: usize, M: MuscleModel<N>, I: Integrator<N>>(
     );
     trace.push_row(&row);
 
+    let check = integrator.fixed_step_s().zip(integrator.stability_limit());
+    let mut stability: Option<Stability> = None;
     for k in 1..n_out {
         let t0 = (k - 1) as f64 * dt;
         let t1 = k as f64 * dt;
+        let y_start = y;
         match lever {
             None => integrator.advance(&mut ode, t0, t1, &mut y)?,
             Some(l) => advance_with_lever(
@@ -177,6 +228,34 @@ pub fn simulate<const N: usize, M: MuscleModel<N>, I: Integrator<N>>(
                 &mut y,
                 &mut switches,
             )?,
+        }
+        if let Some((h, limit)) = check {
+            // the substeps never exceed the output interval
+            let h = h.min(dt);
+            let rho = spectral_bound(&ode.jacobian(t1, &y));
+            // where the step resolves the stiffest mode poorly (h·ρ > 1), redo the interval
+            // with half steps: a result that differs (step doubling) is not converged
+            let unresolved = h * rho > 1.0
+                && lever.is_none()
+                && integrator.half_step().is_some_and(|mut half| {
+                    let mut y2 = y_start;
+                    half.advance(&mut ode, t0, t1, &mut y2).is_err()
+                        || y.iter()
+                            .zip(&y2)
+                            .any(|(a, b)| (a - b).abs() > DOUBLING_TOL * (1.0 + b.abs()))
+                });
+            if h * rho > limit || unresolved {
+                let s = stability.get_or_insert(Stability {
+                    first_t_s: t1,
+                    max_h_rho: 0.0,
+                    limit,
+                    step_s: h,
+                    suggested_step_s: f64::INFINITY,
+                });
+                s.max_h_rho = s.max_h_rho.max(h * rho);
+                // a step that resolves the stiffest mode seen: h·ρ <= 0.9
+                s.suggested_step_s = s.suggested_step_s.min(0.9 / rho.max(1e-300));
+            }
         }
         write_row(
             model,
@@ -193,6 +272,7 @@ pub fn simulate<const N: usize, M: MuscleModel<N>, I: Integrator<N>>(
         trace,
         stats: integrator.stats(),
         lever_switches_s: switches,
+        stability,
     })
 }
 

@@ -47,6 +47,15 @@ fn advance_fixed<const N: usize, S: OdeSystem<N>>(
 }
 
 impl<const N: usize> Integrator<N> for Rk4 {
+    fn half_step(&self) -> Option<Self> {
+        Some(Self {
+            max_step_s: 0.5 * self.max_step_s,
+            stats: Stats::default(),
+        })
+    }
+    fn stability_limit(&self) -> Option<f64> {
+        Some(2.785)
+    }
     fn fixed_step_s(&self) -> Option<f64> {
         Some(self.max_step_s)
     }
@@ -98,6 +107,15 @@ impl Heun {
 }
 
 impl<const N: usize> Integrator<N> for Heun {
+    fn half_step(&self) -> Option<Self> {
+        Some(Self {
+            max_step_s: 0.5 * self.max_step_s,
+            stats: Stats::default(),
+        })
+    }
+    fn stability_limit(&self) -> Option<f64> {
+        Some(2.0)
+    }
     fn fixed_step_s(&self) -> Option<f64> {
         Some(self.max_step_s)
     }

@@ -89,6 +89,22 @@ pub trait Integrator<const N: usize> {
     fn fixed_step_s(&self) -> Option<f64> {
         None
     }
+
+    /// The largest `h·|λ|` on the negative real axis for which an explicit method is stable
+    /// (RK4 2.785, Heun 2); `None` for methods that bound it themselves (implicit, or
+    /// adaptive). The driver checks the run against it ([`crate::simulate::Stability`]).
+    fn stability_limit(&self) -> Option<f64> {
+        None
+    }
+
+    /// A fresh copy of a fixed-step method with half its step (for step doubling), or
+    /// `None`.
+    fn half_step(&self) -> Option<Self>
+    where
+        Self: Sized,
+    {
+        None
+    }
 }
 
 /// Number of equal internal steps of at most `max_step` that cover `[t0, t1]`.

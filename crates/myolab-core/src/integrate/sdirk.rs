@@ -14,9 +14,10 @@ const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 /// ```
 ///
 /// Each stage is solved by Newton's method with the system's Jacobian, re-evaluated every
-/// iteration (the state is tiny), until the scaled update is below `newton_tol`. A step whose
-/// Newton iteration fails to converge within 12 iterations is retried as two half steps
-/// (at most 10 halvings). L-stability makes the step independent of the fast time scales
+/// iteration (the state is tiny), until the scaled update is below `newton_tol`. A stage
+/// whose Newton iteration fails to converge within 12 iterations is solved again by a
+/// damped Newton iteration with a line search ([`Sdirk2::stage_damped`]); a step that still
+/// fails is retried as two half steps (at most 10 halvings). L-stability makes the step independent of the fast time scales
 /// of a stiff system: the stick-insect D-line (mass 0.2 mg, damping) relaxes in about a
 /// microsecond, and this method integrates it stably at 1 ms.
 #[derive(Debug, Clone)]
@@ -74,6 +75,93 @@ impl Sdirk2 {
         None
     }
 
+    /// The stage solve when plain Newton fails: Newton with a backtracking line search on
+    /// the scaled residual `max_i |z_i − base_i − γh f_i(z)| / (1 + |z_i|)` (Armijo with
+    /// halvings down to 1/1024), up to 40 iterations. The models' right-hand sides have
+    /// kinks (the force-velocity branches and the asymmetric damper meet at v = 0), where
+    /// full Newton steps can cycle between branches; damping walks into the kink instead.
+    fn stage_damped<const N: usize, S: OdeSystem<N>>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        base: &[f64; N],
+        gh: f64,
+        guess: [f64; N],
+    ) -> Option<[f64; N]> {
+        let resid = |z: &[f64; N], f: &[f64; N]| -> ([f64; N], f64) {
+            let mut r = [0.0; N];
+            let mut n: f64 = 0.0;
+            for i in 0..N {
+                r[i] = z[i] - base[i] - gh * f[i];
+                n = n.max(r[i].abs() / (1.0 + z[i].abs()));
+            }
+            (r, n)
+        };
+        let mut z = guess;
+        let (mut f, mut j) = sys.rhs_and_jacobian(t, &z);
+        self.stats.rhs_evaluations += 1;
+        self.stats.jacobian_evaluations += 1;
+        let (mut r, mut rn) = resid(&z, &f);
+        if !rn.is_finite() {
+            return None;
+        }
+        for _ in 0..40 {
+            self.stats.newton_iterations += 1;
+            let mut a = [[0.0; N]; N];
+            let mut g = [0.0; N];
+            for row in 0..N {
+                for c in 0..N {
+                    a[row][c] = -gh * j[row][c];
+                }
+                a[row][row] += 1.0;
+                g[row] = -r[row];
+            }
+            let dz = linalg::solve(a, g)?;
+            let mut lam = 1.0;
+            loop {
+                let mut zt = z;
+                for i in 0..N {
+                    zt[i] += lam * dz[i];
+                }
+                let (ft, jt) = sys.rhs_and_jacobian(t, &zt);
+                self.stats.rhs_evaluations += 1;
+                self.stats.jacobian_evaluations += 1;
+                let (rt, rtn) = resid(&zt, &ft);
+                if rtn.is_finite() && (rtn <= (1.0 - 1e-4 * lam) * rn || lam < 1.0 / 1024.0) {
+                    if !(rtn < rn) && rtn > self.newton_tol {
+                        return None; // stalled: no step reduces the residual
+                    }
+                    let mut step: f64 = 0.0;
+                    for i in 0..N {
+                        step = step.max((lam * dz[i]).abs() / (1.0 + zt[i].abs()));
+                    }
+                    (z, f, j, r, rn) = (zt, ft, jt, rt, rtn);
+                    if step <= self.newton_tol || rn <= self.newton_tol * 1e-3 {
+                        return Some(z);
+                    }
+                    break;
+                }
+                lam *= 0.5;
+            }
+        }
+        let _ = f;
+        None
+    }
+
+    /// One stage: plain Newton (the fast path, and the one every converging case takes),
+    /// then the damped solve if it fails.
+    fn solve_stage<const N: usize, S: OdeSystem<N>>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        base: &[f64; N],
+        gh: f64,
+        guess: [f64; N],
+    ) -> Option<[f64; N]> {
+        self.stage(sys, t, base, gh, guess)
+            .or_else(|| self.stage_damped(sys, t, base, gh, guess))
+    }
+
     fn step<const N: usize, S: OdeSystem<N>>(
         &mut self,
         sys: &mut S,
@@ -84,7 +172,7 @@ impl Sdirk2 {
     ) -> Result<[f64; N], SimError> {
         let gh = GAMMA * h;
         let attempt = (|| {
-            let z1 = self.stage(sys, t + gh, y, gh, *y)?;
+            let z1 = self.solve_stage(sys, t + gh, y, gh, *y)?;
             let mut base = *y;
             let mut guess = *y;
             for i in 0..N {
@@ -92,7 +180,7 @@ impl Sdirk2 {
                 base[i] += (1.0 - GAMMA) * h * k1;
                 guess[i] += h * k1;
             }
-            self.stage(sys, t + h, &base, gh, guess)
+            self.solve_stage(sys, t + h, &base, gh, guess)
         })();
         match attempt {
             Some(z2) => {
