@@ -139,6 +139,7 @@ pub fn run(target: &Path, json: bool) -> Result<()> {
 
     // Perreault et al.: 10, 20, 30 Hz with and without a 5 Hz ±8 mm perturbation
     let mut cat_panels = Vec::new();
+    let mut perturbation: Option<Panel> = None;
     for rate in [10.0, 20.0, 30.0] {
         let iso = simulate(
             &format!("cat-soleus/{rate:.0}hz-isometric"),
@@ -169,6 +170,20 @@ pub fn run(target: &Path, json: bool) -> Result<()> {
                 )
                 .events("stimulus", iso.spikes.clone()),
         );
+        if perturbation.is_none() {
+            // the same seeded perturbation drives every rate: drawn once
+            let t = pert.sim.trace.column("time_s").unwrap().to_vec();
+            perturbation = Some(
+                Panel::new("muscle length (mm)").with(
+                    Series::new(
+                        "random band-limited perturbation (5 Hz, ±8 mm about 57 mm)",
+                        t,
+                        pert.sim.trace.column("length_mm").unwrap().to_vec(),
+                    )
+                    .color(PALETTE[1]),
+                ),
+            );
+        }
         rows.push(Row {
             file: format!("cat-soleus/{rate:.0}hz-isometric.csv"),
             summary: iso.summary,
@@ -178,7 +193,8 @@ pub fn run(target: &Path, json: bool) -> Result<()> {
             summary: pert.summary,
         });
     }
-    let mut fig = Figure::new("Cat soleus, two-element model: constant-rate stimulation, isometric vs 5 Hz ±8 mm perturbation", "time (s)");
+    let mut fig = Figure::new("Cat soleus, two-element model (simulated): constant-rate stimulation, isometric vs a random band-limited 5 Hz ±8 mm perturbation", "time (s)");
+    cat_panels.extend(perturbation);
     fig.panels = cat_panels;
     write_string_atomic(&out.join("cat-soleus/overview.svg"), &fig.to_svg())?;
 
@@ -189,6 +205,10 @@ pub fn run(target: &Path, json: bool) -> Result<()> {
             &format!("stick-insect/isometric-{rate:.0}hz"),
             insect_isometric(rate),
         )?;
+        if i == 0 {
+            // the 40 Hz train's stimuli; the other trains span the same 0.2-1.2 s
+            panel = panel.events("stimuli of the 40 Hz train (all trains 0.2-1.2 s)", r.spikes.clone());
+        }
         let t = r.sim.trace.column("time_s").unwrap().to_vec();
         panel = panel.with(
             Series::new(
@@ -204,7 +224,7 @@ pub fn run(target: &Path, json: bool) -> Result<()> {
         });
     }
     let fig = Figure::new(
-        "Stick insect (muscle E), four-element model: isometric 1 s trains",
+        "Stick insect (muscle E), four-element model (simulated): isometric 1 s trains at 40-100 Hz",
         "time (s)",
     )
     .with(panel);
