@@ -27,6 +27,24 @@ pub struct Sdirk2 {
     stats: Stats,
 }
 
+/// The Newton update of a stage: solve `(I − γh J) dz = −r` for the stage residual `r`.
+fn newton_direction<const N: usize>(
+    j: &[[f64; N]; N],
+    r: &[f64; N],
+    gh: f64,
+) -> Option<[f64; N]> {
+    let mut a = [[0.0; N]; N];
+    let mut g = [0.0; N];
+    for row in 0..N {
+        for c in 0..N {
+            a[row][c] = -gh * j[row][c];
+        }
+        a[row][row] += 1.0;
+        g[row] = -r[row];
+    }
+    linalg::solve(a, g)
+}
+
 impl Sdirk2 {
     pub fn new(max_step_s: f64, newton_tol: f64) -> Result<Self, ParamError> {
         Ok(Self {
@@ -50,16 +68,11 @@ impl Sdirk2 {
             self.stats.rhs_evaluations += 1;
             self.stats.jacobian_evaluations += 1;
             self.stats.newton_iterations += 1;
-            let mut a = [[0.0; N]; N];
-            let mut g = [0.0; N];
-            for r in 0..N {
-                for c in 0..N {
-                    a[r][c] = -gh * j[r][c];
-                }
-                a[r][r] += 1.0;
-                g[r] = -(z[r] - base[r] - gh * f[r]);
+            let mut r = [0.0; N];
+            for i in 0..N {
+                r[i] = z[i] - base[i] - gh * f[i];
             }
-            let dz = linalg::solve(a, g)?;
+            let dz = newton_direction(&j, &r, gh)?;
             let mut norm: f64 = 0.0;
             for i in 0..N {
                 z[i] += dz[i];
@@ -107,16 +120,7 @@ impl Sdirk2 {
         }
         for _ in 0..40 {
             self.stats.newton_iterations += 1;
-            let mut a = [[0.0; N]; N];
-            let mut g = [0.0; N];
-            for row in 0..N {
-                for c in 0..N {
-                    a[row][c] = -gh * j[row][c];
-                }
-                a[row][row] += 1.0;
-                g[row] = -r[row];
-            }
-            let dz = linalg::solve(a, g)?;
+            let dz = newton_direction(&j, &r, gh)?;
             let mut lam = 1.0;
             loop {
                 let mut zt = z;
