@@ -171,8 +171,9 @@ impl InvertibleForceVelocity for HillForceVelocity {
 /// - eq. 11 is printed without brackets; read literally, `F_V(0⁻) = G·(1 + c_pos) − c_pos`
 ///   differs from `F_V(0⁺) = G` unless `G = 1`. myolab applies `G` to the whole hyperbola,
 ///   which makes `F_V` continuous at `v = 0` with value `G` on both sides.
-/// - eq. 13 is bounded for lengthening only if `c_neg < −1`: then `F_V` rises from `G` at
-///   `v = 0` to the asymptote `−c_neg − 1 + G`. The constructor requires `c_neg < −1`.
+/// - eq. 13 is bounded for every `c_neg < 0`; only for `c_neg < −1` does `F_V` *rise* from
+///   `G` at `v = 0` to the asymptote `−c_neg − 1 + G` (eccentric force above isometric, as in
+///   muscle; for `−1 < c_neg < 0` it would fall). The constructor requires `c_neg < −1`.
 /// - eq. 12 is printed as `v_max(act=1)·exp(−act/0.3)`, which does not equal `v_max(act=1)`
 ///   at `act = 1`; myolab implements the printed law and calls the prefactor
 ///   `v_max_scale_mm_s`, the value extrapolated to `act = 0`.
@@ -207,7 +208,7 @@ impl BluemelForceVelocity {
             return Err(ParamError::new(
                 "c_neg",
                 c_neg,
-                "must be < -1 (eq. 13 is unbounded for lengthening otherwise)",
+                "must be < -1 (only then does eccentric force rise above isometric in eq. 13)",
             ));
         }
         positive("v_max_scale_mm_per_s", v_max_scale)?;
