@@ -79,14 +79,12 @@ pub struct CorrectionArgs {
 }
 
 impl CorrectionArgs {
-    fn get(&self) -> Result<Corrections> {
-        if !(self.gear_ratio.is_finite() && self.gear_ratio > 0.0) {
-            bail!("--gear-ratio {}: must be finite and > 0", self.gear_ratio);
-        }
-        Ok(Corrections {
+    /// The corrections; the readers check the gear ratio (one rule, for every command).
+    fn get(&self) -> Corrections {
+        Corrections {
             gear_ratio: self.gear_ratio,
             invert_position: self.invert_position,
-        })
+        }
     }
 }
 
@@ -96,21 +94,19 @@ fn percents(flag: &str, text: &str) -> Result<Vec<f64>> {
     }
     text.split(',')
         .map(|s| {
-            let v: f64 = s
-                .trim()
+            // the range (0, 100) is checked by the analysis itself
+            s.trim()
                 .parse()
-                .map_err(|_| anyhow!("{flag} `{text}`: `{s}` is not a number"))?;
-            if !(v > 0.0 && v < 100.0) {
-                bail!("{flag} `{text}`: {v} is not strictly between 0 and 100");
-            }
-            Ok(v)
+                .map_err(|_| anyhow!("{flag} `{text}`: `{s}` is not a number"))
         })
         .collect()
 }
 
 /// `2:4` or `2,3,4`.
 fn cycle_list(text: &str) -> Result<Vec<usize>> {
-    let bad = || anyhow!("--keep `{text}`: give a range `2:4` or a list `2,3,4` of cycle numbers (from 1)");
+    let bad = || {
+        anyhow!("--keep `{text}`: give a range `2:4` or a list `2,3,4` of cycle numbers (from 1)")
+    };
     let v: Vec<usize> = if let Some((a, b)) = text.split_once(':') {
         let (a, b): (usize, usize) = (
             a.trim().parse().map_err(|_| bad())?,
@@ -140,7 +136,14 @@ pub fn analyze_cmd(kind: &AnalyzeKind) -> Result<()> {
             corrections,
             plot,
             json,
-        } => isometric(files, rising, relaxing.as_deref(), corrections, plot.as_deref(), *json),
+        } => isometric(
+            files,
+            rising,
+            relaxing.as_deref(),
+            corrections,
+            plot.as_deref(),
+            *json,
+        ),
         AnalyzeKind::Workloop {
             inputs,
             cycles,
@@ -166,7 +169,15 @@ pub fn analyze_cmd(kind: &AnalyzeKind) -> Result<()> {
                     bail!("--cycle-frequency {f}: must be finite and > 0");
                 }
             }
-            workloop(inputs, &opts, *time_correct, corrections, out.as_deref(), plot.as_deref(), *json)
+            workloop(
+                inputs,
+                &opts,
+                *time_correct,
+                corrections,
+                out.as_deref(),
+                plot.as_deref(),
+                *json,
+            )
         }
     }
 }
@@ -186,7 +197,7 @@ fn read_and_analyse<R>(
         .maybe_dir("--out", out)
         .maybe_dir("--plot", plot)
         .check()?;
-    let c = corr.get()?;
+    let c = corr.get();
     let (mut traces, mut results) = (Vec::new(), Vec::new());
     for f in &files {
         let t = LeverTrace::read(f, c)?;
@@ -231,7 +242,10 @@ fn isometric(
                     .with(Series::new("force", t.time_s.clone(), t.force_mn.clone()))
                     .events("stimulus, peak and set points", marks),
             );
-            write_string_atomic(&staged.path().join(format!("{}.svg", r.file)), &fig.to_svg())?;
+            write_string_atomic(
+                &staged.path().join(format!("{}.svg", r.file)),
+                &fig.to_svg(),
+            )?;
         }
         staged.commit()?;
     }
@@ -306,10 +320,32 @@ fn workloop(
         md.push_str(" time-corrected work (J) | time-corrected power (W) |");
     }
     csv.push('\n');
-    md.push_str(if correct { "\n|---|---|---|---|---|---|---|\n" } else { "\n|---|---|---|---|---|\n" });
+    md.push_str(if correct {
+        "\n|---|---|---|---|---|---|---|\n"
+    } else {
+        "\n|---|---|---|---|---|\n"
+    });
     for (i, r) in results.iter().enumerate() {
-        write!(csv, "{},{},{},{},{}", r.file, stim(r), work[i], power[i], times[i]).expect("string");
-        write!(md, "| {} | {} | {:.6e} | {:.6e} | {:.0} |", r.file, stim(r), work[i], power[i], times[i]).expect("string");
+        write!(
+            csv,
+            "{},{},{},{},{}",
+            r.file,
+            stim(r),
+            work[i],
+            power[i],
+            times[i]
+        )
+        .expect("string");
+        write!(
+            md,
+            "| {} | {} | {:.6e} | {:.6e} | {:.0} |",
+            r.file,
+            stim(r),
+            work[i],
+            power[i],
+            times[i]
+        )
+        .expect("string");
         if correct {
             write!(csv, ",{},{}", cw[i], cp[i]).expect("string");
             write!(md, " {:.6e} | {:.6e} |", cw[i], cp[i]).expect("string");
@@ -320,7 +356,10 @@ fn workloop(
     if let Some(dir) = out {
         let staged = StagedDir::begin(dir, "analyze workloop --out")?;
         for (t, r) in traces.iter().zip(&results) {
-            write_string_atomic(&staged.path().join(format!("{}.csv", r.file)), &r.trace_csv(t))?;
+            write_string_atomic(
+                &staged.path().join(format!("{}.csv", r.file)),
+                &r.trace_csv(t),
+            )?;
         }
         write_string_atomic(&staged.path().join("summary.csv"), &csv)?;
         write_string_atomic(&staged.path().join("summary.md"), &md)?;
@@ -330,8 +369,14 @@ fn workloop(
         let staged = StagedDir::begin(dir, "analyze workloop --plot")?;
         for (t, r) in traces.iter().zip(&results) {
             let (loops, power) = loop_figures(t, r);
-            write_string_atomic(&staged.path().join(format!("{}.svg", r.file)), &loops.to_svg())?;
-            write_string_atomic(&staged.path().join(format!("{}-power.svg", r.file)), &power.to_svg())?;
+            write_string_atomic(
+                &staged.path().join(format!("{}.svg", r.file)),
+                &loops.to_svg(),
+            )?;
+            write_string_atomic(
+                &staged.path().join(format!("{}-power.svg", r.file)),
+                &power.to_svg(),
+            )?;
         }
         staged.commit()?;
     }
@@ -378,7 +423,9 @@ fn workloop(
 /// the velocity sign: a loop run anticlockwise in this plot does net positive work), and
 /// the instantaneous power against percent of cycle.
 fn loop_figures(t: &LeverTrace, r: &lever::WorkloopResult) -> (Figure, Figure) {
-    const COLORS: [&str; 6] = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9"];
+    const COLORS: [&str; 6] = [
+        "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9",
+    ];
     let mut loops = Panel::new("force (mN)");
     let mut power = Panel::new("instantaneous power (W)");
     for (k, c) in r.detail.iter().enumerate() {
@@ -386,8 +433,12 @@ fn loop_figures(t: &LeverTrace, r: &lever::WorkloopResult) -> (Figure, Figure) {
         let col = COLORS[k % COLORS.len()];
         let name = format!("cycle {}: {:.3e} J", c.number, c.work_j);
         loops = loops.with(
-            Series::new(name, t.position_mm[range.clone()].to_vec(), t.force_mn[range].to_vec())
-                .color(col),
+            Series::new(
+                name,
+                t.position_mm[range.clone()].to_vec(),
+                t.force_mn[range].to_vec(),
+            )
+            .color(col),
         );
         let (x, y): (Vec<f64>, Vec<f64>) = c
             .percent_of_cycle

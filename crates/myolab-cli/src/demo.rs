@@ -207,7 +207,10 @@ pub fn run(target: &Path, json: bool) -> Result<()> {
         )?;
         if i == 0 {
             // the 40 Hz train's stimuli; the other trains span the same 0.2-1.2 s
-            panel = panel.events("stimuli of the 40 Hz train (all trains 0.2-1.2 s)", r.spikes.clone());
+            panel = panel.events(
+                "stimuli of the 40 Hz train (all trains 0.2-1.2 s)",
+                r.spikes.clone(),
+            );
         }
         let t = r.sim.trace.column("time_s").unwrap().to_vec();
         panel = panel.with(

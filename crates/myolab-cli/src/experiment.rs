@@ -668,8 +668,8 @@ pub fn read_stimulus_file(path: &Path, trial: Option<&str>) -> anyhow::Result<Ve
         Format::Csv => {
             // only the header is read here (streamed, with the readers' line limit): a
             // stimulus "file" may be anything, /dev/zero included
-            let file =
-                std::fs::File::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            let file = std::fs::File::open(path)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
             let mut lines =
                 myolab_io::csvline::LineReader::new(std::io::BufReader::new(file), path);
             let mut header = String::new();

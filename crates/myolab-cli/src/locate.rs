@@ -54,7 +54,12 @@ fn array_key_line(text: &str, base: &str, index: usize, key: &str) -> Option<usi
             if inside.is_some() {
                 return inside;
             }
-            let name = line.trim_start_matches('[').split(']').next().unwrap_or("").trim();
+            let name = line
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim();
             if line.starts_with("[[") && name == base {
                 if seen == index {
                     inside = Some(i + 1);

@@ -398,7 +398,11 @@ impl Plan {
             };
             if !(inside && initial.is_finite()) {
                 return Err(err(
-                    if p.initial.is_some() { "initial" } else { "name" },
+                    if p.initial.is_some() {
+                        "initial"
+                    } else {
+                        "name"
+                    },
                     format!(
                         "parameter `{}`: start value {initial} is not inside its bounds {bound:?}",
                         p.name

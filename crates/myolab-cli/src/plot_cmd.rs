@@ -7,7 +7,9 @@ use myolab_io::recording::Role;
 use myolab_report::{Figure, Panel, Series};
 use std::path::{Path, PathBuf};
 
-const COLORS: [&str; 6] = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9"];
+const COLORS: [&str; 6] = [
+    "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9",
+];
 
 pub fn plot_cmd(files: &[PathBuf], out: Option<&Path>) -> Result<()> {
     let out = match out {
@@ -29,12 +31,18 @@ pub fn plot_cmd(files: &[PathBuf], out: Option<&Path>) -> Result<()> {
         let name = myolab_io::lever::file_name(f);
         let col = COLORS[k % COLORS.len()];
         if let Some((info, v)) = rec.channel(Role::Length) {
-            let p = length.take().unwrap_or_else(|| Panel::new(format!("length ({})", info.unit)));
-            length = Some(p.with(Series::new(name.clone(), rec.time_s.clone(), v.to_vec()).color(col)));
+            let p = length
+                .take()
+                .unwrap_or_else(|| Panel::new(format!("length ({})", info.unit)));
+            length =
+                Some(p.with(Series::new(name.clone(), rec.time_s.clone(), v.to_vec()).color(col)));
         }
         if let Some((info, v)) = rec.channel(Role::Force) {
-            let p = force.take().unwrap_or_else(|| Panel::new(format!("force ({})", info.unit)));
-            force = Some(p.with(Series::new(name.clone(), rec.time_s.clone(), v.to_vec()).color(col)));
+            let p = force
+                .take()
+                .unwrap_or_else(|| Panel::new(format!("force ({})", info.unit)));
+            force =
+                Some(p.with(Series::new(name.clone(), rec.time_s.clone(), v.to_vec()).color(col)));
         }
         stimuli.extend(rec.stimulus_times_s.iter().copied());
     }

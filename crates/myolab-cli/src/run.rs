@@ -112,7 +112,11 @@ fn param_to_config(table: &str, e: ParamError) -> anyhow::Error {
 /// What the built inputs must satisfy for the model they drive: the two-element model is
 /// defined for activations in [0, 1] (a fraction of F_max, Perreault et al.); an isotonic
 /// threshold above F_max would never let the lever yield (the run would be isometric).
-fn check_domain(exp: &Experiment, model: &BuiltModel, inputs: &crate::experiment::Inputs) -> Result<()> {
+fn check_domain(
+    exp: &Experiment,
+    model: &BuiltModel,
+    inputs: &crate::experiment::Inputs,
+) -> Result<()> {
     use crate::experiment::{ActivationCfg, ConfigError};
     if let BuiltModel::Two(_) = model {
         let top = inputs.activation.max_until(exp.duration_s);
@@ -163,7 +167,10 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
         .integrator
         .clone()
         .unwrap_or_else(|| default_integrator(exp.model.kind));
-    if let IntegratorCfg::Rk4 { step_s } | IntegratorCfg::Heun { step_s } | IntegratorCfg::Sdirk2 { step_s, .. } = icfg {
+    if let IntegratorCfg::Rk4 { step_s }
+    | IntegratorCfg::Heun { step_s }
+    | IntegratorCfg::Sdirk2 { step_s, .. } = icfg
+    {
         if step_s.is_finite() && step_s > 0.0 {
             myolab_core::limits::fixed_steps(exp.duration_s, step_s)
                 .map_err(|e| param_to_config("integrator", e))?;

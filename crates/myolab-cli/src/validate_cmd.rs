@@ -254,7 +254,9 @@ pub fn fit_cmd(path: &Path, out: &Path, json: bool, plot_dir: Option<&Path>) -> 
                         continue; // one figure per trial
                     }
                     let d = &data[&w.trial];
-                    let file = staged.path().join(format!("fit-{}.svg", sanitize(&w.trial)));
+                    let file = staged
+                        .path()
+                        .join(format!("fit-{}.svg", sanitize(&w.trial)));
                     let pred = fitted_curve(&plan, &m, offset, d)?;
                     let fig = trial_figure(&format!("{}: fitted model", w.trial), d, &pred, None);
                     write_string_atomic(&file, &fig.to_svg())?;

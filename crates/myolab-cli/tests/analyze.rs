@@ -35,7 +35,8 @@ const WORK_LOOP_PROTOCOL: &str = "0.000000\tStimulus-Train\tStimulator\t.012, 30
 fn work_loop_pulse(k: usize) -> bool {
     (0..6).any(|c| {
         (0..4).any(|p| {
-            let start = ((0.012 + p as f64 / 300.0 + c as f64 / 28.0) * FS - 1e-6).ceil() as usize + 1;
+            let start =
+                ((0.012 + p as f64 / 300.0 + c as f64 / 28.0) * FS - 1e-6).ceil() as usize + 1;
             k == start || k == start + 1
         })
     })
@@ -71,30 +72,61 @@ fn the_reader_on_a_real_layout_file_counts_each_pulse_once_and_drops_the_end_mar
     let f = tmp.path().join("wl.ddf");
     work_loop(&f);
     let v = json(&[os("inspect"), f.as_os_str(), os("--json")]);
-    assert_eq!(v["samples"], 3000, "the end-of-file marker row was read as a sample");
-    assert_eq!(v["stimulus_count"], 24, "six trains of four, each pulse once");
+    assert_eq!(
+        v["samples"], 3000,
+        "the end-of-file marker row was read as a sample"
+    );
+    assert_eq!(
+        v["stimulus_count"], 24,
+        "six trains of four, each pulse once"
+    );
     let roles: Vec<(String, String)> = v["channels"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|c| (c["name"].as_str().unwrap().into(), c["role"].as_str().unwrap().into()))
+        .map(|c| {
+            (
+                c["name"].as_str().unwrap().into(),
+                c["role"].as_str().unwrap().into(),
+            )
+        })
         .collect();
     assert!(roles.contains(&("AI2".into(), "other".into())), "{roles:?}");
-    assert!(roles.contains(&("Stim".into(), "stimulus".into())), "{roles:?}");
-    let force = v["channels"].as_array().unwrap().iter().find(|c| c["name"] == "AI1").unwrap();
+    assert!(
+        roles.contains(&("Stim".into(), "stimulus".into())),
+        "{roles:?}"
+    );
+    let force = v["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "AI1")
+        .unwrap();
     assert!(force["min"].as_f64().unwrap() > 149.0, "{force}");
-    let warnings: Vec<&str> = v["warnings"].as_array().unwrap().iter().map(|w| w.as_str().unwrap()).collect();
+    let warnings: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
     assert_eq!(
-        warnings.iter().filter(|w| w.contains("without a unit")).count(),
+        warnings
+            .iter()
+            .filter(|w| w.contains("without a unit"))
+            .count(),
         1,
         "{warnings:?}"
     );
-    assert!(warnings.iter().any(|w| w.contains("end-of-file marker")), "{warnings:?}");
+    assert!(
+        warnings.iter().any(|w| w.contains("end-of-file marker")),
+        "{warnings:?}"
+    );
     // the protocol, expanded, gives the Stim channel's pulses to within two samples (the
     // lever's one-sample lag, and pulse times between samples)
     let rec = myolab_io::open::read_recording(&f, &Default::default()).unwrap();
-    let from_protocol =
-        myolab_io::recording::protocol_stimulus_times(&rec.header.protocol, 0.3).unwrap().times_s;
+    let from_protocol = myolab_io::recording::protocol_stimulus_times(&rec.header.protocol, 0.3)
+        .unwrap()
+        .times_s;
     assert_eq!(from_protocol.len(), rec.stimulus_times_s.len());
     for (p, s) in from_protocol.iter().zip(&rec.stimulus_times_s) {
         assert!((s - p).abs() < 2.0 / FS, "protocol {p} vs Stim {s}");
@@ -136,9 +168,23 @@ fn workloop_work_and_power_are_the_hand_computed_ones() {
     assert!(trace.starts_with("time_s,position_mm,force_mN,stimulus,cycle,velocity_m_per_s,filtered_velocity_m_per_s,power_W,percent_of_cycle\n"));
     assert!(out.join("summary.csv").exists() && out.join("summary.md").exists());
     // the gear ratio scales force up and position down: work is unchanged
-    let g = json(&[os("analyze"), os("workloop"), f.as_os_str(), os("--cycles"), os("p2p"), os("--keep"), os("2:4"), os("--gear-ratio"), os("2"), os("--json")]);
+    let g = json(&[
+        os("analyze"),
+        os("workloop"),
+        f.as_os_str(),
+        os("--cycles"),
+        os("p2p"),
+        os("--keep"),
+        os("2:4"),
+        os("--gear-ratio"),
+        os("2"),
+        os("--json"),
+    ]);
     let w2 = g["cycles"][0]["work_J"].as_f64().unwrap();
-    assert!((w2 - cycles[0]["work_J"].as_f64().unwrap()).abs() < 1e-12, "{w2}");
+    assert!(
+        (w2 - cycles[0]["work_J"].as_f64().unwrap()).abs() < 1e-12,
+        "{w2}"
+    );
 }
 
 #[test]
@@ -149,14 +195,32 @@ fn a_batch_is_sorted_by_name_summarised_and_time_corrected() {
     for name in ["02_b.ddf", "01_a.ddf", "03_c.ddf"] {
         work_loop(&dir.join(name));
     }
-    let v = json(&[os("analyze"), os("workloop"), dir.as_os_str(), os("--cycles"), os("p2p"), os("--keep"), os("2:4"), os("--time-correct"), os("--json")]);
-    let files: Vec<&str> = v["files"].as_array().unwrap().iter().map(|f| f["file"].as_str().unwrap()).collect();
+    let v = json(&[
+        os("analyze"),
+        os("workloop"),
+        dir.as_os_str(),
+        os("--cycles"),
+        os("p2p"),
+        os("--keep"),
+        os("2:4"),
+        os("--time-correct"),
+        os("--json"),
+    ]);
+    let files: Vec<&str> = v["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["file"].as_str().unwrap())
+        .collect();
     assert_eq!(files, ["01_a.ddf", "02_b.ddf", "03_c.ddf"]);
     let s = v["summary"].as_array().unwrap();
     assert_eq!(s.len(), 3);
     // identical trials: no drift to remove
     for r in s {
-        let (w, c) = (r["mean_work_J"].as_f64().unwrap(), r["time_corrected_work_J"].as_f64().unwrap());
+        let (w, c) = (
+            r["mean_work_J"].as_f64().unwrap(),
+            r["time_corrected_work_J"].as_f64().unwrap(),
+        );
         assert!((w - c).abs() < 1e-15, "{r}");
     }
 }
@@ -167,15 +231,20 @@ fn a_twitch_has_hand_computed_kinetics_in_workloopr_time() {
     let f = tmp.path().join("twitch.ddf");
     // baseline 224 mN, stimulus at sample 1001 (two samples), a linear rise of 2 mN per
     // sample to 424 mN at sample 1101, a fall of 1 mN per sample back to 224 at sample 1301
-    ddf(&f, "0.000000\tStimulus-Twitch\tStimulator\t.1,.2\t\n0.400000\tStop\t\t\t", 4000, |k| {
-        let force = match k {
-            0..=1001 => 224.0,
-            1002..=1101 => 224.0 + 2.0 * (k - 1001) as f64,
-            1102..=1301 => 424.0 - (k - 1101) as f64,
-            _ => 224.0,
-        };
-        (-6.0, force, if k == 1001 || k == 1002 { 1.0 } else { 0.0 })
-    });
+    ddf(
+        &f,
+        "0.000000\tStimulus-Twitch\tStimulator\t.1,.2\t\n0.400000\tStop\t\t\t",
+        4000,
+        |k| {
+            let force = match k {
+                0..=1001 => 224.0,
+                1002..=1101 => 224.0 + 2.0 * (k - 1001) as f64,
+                1102..=1301 => 424.0 - (k - 1101) as f64,
+                _ => 224.0,
+            };
+            (-6.0, force, if k == 1001 || k == 1002 { 1.0 } else { 0.0 })
+        },
+    );
     let v = json(&[os("analyze"), os("isometric"), f.as_os_str(), os("--json")]);
     let close = |key: &str, want: f64| {
         let got = v[key].as_f64().unwrap();
@@ -190,13 +259,28 @@ fn a_twitch_has_hand_computed_kinetics_in_workloopr_time() {
     // 10 %: 244 mN, first sample above is 1012 (246); 90 %: 404, first above 1092 (406)
     let r = &v["rising"];
     assert_eq!(r[0]["percent"], 10.0);
-    assert!((r[0]["time_s"].as_f64().unwrap() - 1013.0 / FS).abs() < 1e-9, "{r}");
-    assert!((r[1]["force_mN"].as_f64().unwrap() - 406.0).abs() < 1e-9, "{r}");
-    assert!((r[1]["time_s"].as_f64().unwrap() - 1093.0 / FS).abs() < 1e-9, "{r}");
+    assert!(
+        (r[0]["time_s"].as_f64().unwrap() - 1013.0 / FS).abs() < 1e-9,
+        "{r}"
+    );
+    assert!(
+        (r[1]["force_mN"].as_f64().unwrap() - 406.0).abs() < 1e-9,
+        "{r}"
+    );
+    assert!(
+        (r[1]["time_s"].as_f64().unwrap() - 1093.0 / FS).abs() < 1e-9,
+        "{r}"
+    );
     // relaxing 90 %: last above 404 is 1120 (405); 50 %: last above 324 is 1200 (325)
     let x = &v["relaxing"];
-    assert!((x[0]["force_mN"].as_f64().unwrap() - 405.0).abs() < 1e-9, "{x}");
-    assert!((x[1]["time_s"].as_f64().unwrap() - 1201.0 / FS).abs() < 1e-9, "{x}");
+    assert!(
+        (x[0]["force_mN"].as_f64().unwrap() - 405.0).abs() < 1e-9,
+        "{x}"
+    );
+    assert!(
+        (x[1]["time_s"].as_f64().unwrap() - 1201.0 / FS).abs() < 1e-9,
+        "{x}"
+    );
     close("half_relaxation_s", 99.0 / FS);
 }
 
@@ -204,26 +288,72 @@ fn a_twitch_has_hand_computed_kinetics_in_workloopr_time() {
 fn analyses_refuse_what_they_cannot_do_with_a_located_message() {
     let tmp = tempfile::tempdir().unwrap();
     let twitch = tmp.path().join("twitch.ddf");
-    ddf(&twitch, "0.000000\tStimulus-Twitch\tStimulator\t.1,.2\t\n0.400000\tStop\t\t\t", 2000, |k| {
-        (-6.0, 224.0 + if (1001..1100).contains(&k) { 50.0 } else { 0.0 }, if k == 1001 { 1.0 } else { 0.0 })
-    });
-    let o = myolab().args([os("analyze"), os("workloop"), twitch.as_os_str()]).output().unwrap();
+    ddf(
+        &twitch,
+        "0.000000\tStimulus-Twitch\tStimulator\t.1,.2\t\n0.400000\tStop\t\t\t",
+        2000,
+        |k| {
+            (
+                -6.0,
+                224.0 + if (1001..1100).contains(&k) { 50.0 } else { 0.0 },
+                if k == 1001 { 1.0 } else { 0.0 },
+            )
+        },
+    );
+    let o = myolab()
+        .args([os("analyze"), os("workloop"), twitch.as_os_str()])
+        .output()
+        .unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(e.contains("twitch.ddf") && e.contains("looks like an isometric recording"), "{e}");
+    assert!(
+        e.contains("twitch.ddf") && e.contains("looks like an isometric recording"),
+        "{e}"
+    );
     let wl = tmp.path().join("wl.ddf");
     work_loop(&wl);
-    let o = myolab().args([os("analyze"), os("workloop"), wl.as_os_str(), os("--keep"), os("9:12")]).output().unwrap();
+    let o = myolab()
+        .args([
+            os("analyze"),
+            os("workloop"),
+            wl.as_os_str(),
+            os("--keep"),
+            os("9:12"),
+        ])
+        .output()
+        .unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && e.contains("cycle 9 does not exist"), "{e}");
-    let o = myolab().args([os("analyze"), os("isometric"), twitch.as_os_str(), os("--rising"), os("0,50")]).output().unwrap();
+    assert!(
+        !o.status.success() && e.contains("cycle 9 does not exist"),
+        "{e}"
+    );
+    let o = myolab()
+        .args([
+            os("analyze"),
+            os("isometric"),
+            twitch.as_os_str(),
+            os("--rising"),
+            os("0,50"),
+        ])
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     // no stimulus channel
     let csv: PathBuf = tmp.path().join("nostim.csv");
-    std::fs::write(&csv, "time_s,length_mm,force_mN\n0,1,2\n0.001,1,3\n0.002,1,2\n").unwrap();
-    let o = myolab().args([os("analyze"), os("isometric"), csv.as_os_str()]).output().unwrap();
+    std::fs::write(
+        &csv,
+        "time_s,length_mm,force_mN\n0,1,2\n0.001,1,3\n0.002,1,2\n",
+    )
+    .unwrap();
+    let o = myolab()
+        .args([os("analyze"), os("isometric"), csv.as_os_str()])
+        .output()
+        .unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && e.contains("nostim.csv") && e.contains("stimulus"), "{e}");
+    assert!(
+        !o.status.success() && e.contains("nostim.csv") && e.contains("stimulus"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -232,35 +362,93 @@ fn import_of_a_real_layout_file_names_one_stimulus_and_leaves_unused_channels_ou
     let f = tmp.path().join("wl.ddf");
     work_loop(&f);
     let out = tmp.path().join("wl.csv");
-    let v = json(&[os("import"), f.as_os_str(), os("--out"), out.as_os_str(), os("--json")]);
-    let cols: Vec<&str> = v["columns"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();
-    assert_eq!(cols.iter().filter(|c| c.starts_with("stimulus")).count(), 1, "{cols:?}");
-    assert!(!cols.iter().any(|c| c.starts_with("ai3") || c.starts_with("ai7")), "{cols:?}");
-    assert!(cols.contains(&"ai2"), "the analogue monitor keeps its name: {cols:?}");
+    let v = json(&[
+        os("import"),
+        f.as_os_str(),
+        os("--out"),
+        out.as_os_str(),
+        os("--json"),
+    ]);
+    let cols: Vec<&str> = v["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        cols.iter().filter(|c| c.starts_with("stimulus")).count(),
+        1,
+        "{cols:?}"
+    );
+    assert!(
+        !cols
+            .iter()
+            .any(|c| c.starts_with("ai3") || c.starts_with("ai7")),
+        "{cols:?}"
+    );
+    assert!(
+        cols.contains(&"ai2"),
+        "the analogue monitor keeps its name: {cols:?}"
+    );
     let all = tmp.path().join("all.csv");
-    let v = json(&[os("import"), f.as_os_str(), os("--out"), all.as_os_str(), os("--all-channels"), os("--json")]);
+    let v = json(&[
+        os("import"),
+        f.as_os_str(),
+        os("--out"),
+        all.as_os_str(),
+        os("--all-channels"),
+        os("--json"),
+    ]);
     assert_eq!(v["columns"].as_array().unwrap().len(), cols.len() + 5);
     // options that do not apply to a .ddf are refused, not ignored
-    for opt in [["--unit", "force=N"], ["--column", "force=AI1"], ["--trial", "3"]] {
+    for opt in [
+        ["--unit", "force=N"],
+        ["--column", "force=AI1"],
+        ["--trial", "3"],
+    ] {
         let o = myolab()
-            .args([os("import"), f.as_os_str(), os("--out"), tmp.path().join("x.csv").as_os_str(), os(opt[0]), os(opt[1])])
+            .args([
+                os("import"),
+                f.as_os_str(),
+                os("--out"),
+                tmp.path().join("x.csv").as_os_str(),
+                os(opt[0]),
+                os(opt[1]),
+            ])
             .output()
             .unwrap();
         let e = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success() && e.contains("apply to CSV files"), "{opt:?}: {e}");
+        assert!(
+            !o.status.success() && e.contains("apply to CSV files"),
+            "{opt:?}: {e}"
+        );
     }
     // the gear ratio applies to every reader: force × 2, length ÷ 2
     let g = tmp.path().join("g.csv");
-    json(&[os("import"), f.as_os_str(), os("--out"), g.as_os_str(), os("--gear-ratio"), os("2"), os("--json")]);
+    json(&[
+        os("import"),
+        f.as_os_str(),
+        os("--out"),
+        g.as_os_str(),
+        os("--gear-ratio"),
+        os("2"),
+        os("--json"),
+    ]);
     let first_row = |p: &Path| -> Vec<f64> {
         let text = std::fs::read_to_string(p).unwrap();
-        let line = text.lines().find(|l| l.starts_with("0.0001,")).unwrap().to_string();
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("0.0001,"))
+            .unwrap()
+            .to_string();
         line.split(',').map(|x| x.parse().unwrap()).collect()
     };
     let (a, b) = (first_row(&out), first_row(&g));
     let i_force = cols.iter().position(|c| *c == "force_mN").unwrap();
     let i_len = cols.iter().position(|c| *c == "length_mm").unwrap();
-    assert!((b[i_force] - 2.0 * a[i_force]).abs() < 1e-9 && (b[i_len] - a[i_len] / 2.0).abs() < 1e-9);
+    assert!(
+        (b[i_force] - 2.0 * a[i_force]).abs() < 1e-9 && (b[i_len] - a[i_len] / 2.0).abs() < 1e-9
+    );
 }
 
 #[test]
@@ -269,13 +457,25 @@ fn plot_draws_length_force_and_stimuli_with_units_and_names() {
     let f = tmp.path().join("wl.ddf");
     work_loop(&f);
     let svg = tmp.path().join("wl.svg");
-    let o = myolab().args([os("plot"), f.as_os_str(), os("--out"), svg.as_os_str()]).output().unwrap();
+    let o = myolab()
+        .args([os("plot"), f.as_os_str(), os("--out"), svg.as_os_str()])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&svg).unwrap();
-    for want in ["force (mN)", "length (mm)", "time (s)", "wl.ddf", "stimulus"] {
+    for want in [
+        "force (mN)",
+        "length (mm)",
+        "time (s)",
+        "wl.ddf",
+        "stimulus",
+    ] {
         assert!(text.contains(want), "{want} not in the figure");
     }
     // and the figure is not written over its recording
-    let o = myolab().args([os("plot"), f.as_os_str(), os("--out"), f.as_os_str()]).output().unwrap();
+    let o = myolab()
+        .args([os("plot"), f.as_os_str(), os("--out"), f.as_os_str()])
+        .output()
+        .unwrap();
     assert!(!o.status.success());
 }

@@ -55,7 +55,12 @@ fn item1_no_command_writes_over_what_it_reads_or_two_outputs_to_one_path() {
     let plan = herzog_copy(tmp.path());
     let data = tmp.path().join("data");
     let before = std::fs::read(data.join("figure6-7a.csv")).unwrap();
-    let o = run(&[os("validate"), plan.as_os_str(), os("--out"), data.as_os_str()]);
+    let o = run(&[
+        os("validate"),
+        plan.as_os_str(),
+        os("--out"),
+        data.as_os_str(),
+    ]);
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(e.contains("figure6-7a.csv") && e.contains("--out"), "{e}");
@@ -90,7 +95,12 @@ fn item2_a_failing_validate_leaves_the_target_as_it_was() {
     let tmp = tempfile::tempdir().unwrap();
     let plan = herzog_copy(tmp.path());
     let out = tmp.path().join("v");
-    let o = run(&[os("validate"), plan.as_os_str(), os("--out"), out.as_os_str()]);
+    let o = run(&[
+        os("validate"),
+        plan.as_os_str(),
+        os("--out"),
+        out.as_os_str(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let listing = |d: &Path| {
         let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(d)
@@ -115,12 +125,22 @@ fn item2_a_failing_validate_leaves_the_target_as_it_was() {
     );
     assert_ne!(text, std::fs::read_to_string(&plan).unwrap());
     std::fs::write(&broken, text).unwrap();
-    let o = run(&[os("validate"), broken.as_os_str(), os("--out"), out.as_os_str()]);
+    let o = run(&[
+        os("validate"),
+        broken.as_os_str(),
+        os("--out"),
+        out.as_os_str(),
+    ]);
     assert!(!o.status.success());
     assert_eq!(listing(&out), good, "a failed run changed the folder");
     // into a new folder: nothing is left behind, not even the folder
     let fresh = tmp.path().join("fresh");
-    let o = run(&[os("validate"), broken.as_os_str(), os("--out"), fresh.as_os_str()]);
+    let o = run(&[
+        os("validate"),
+        broken.as_os_str(),
+        os("--out"),
+        fresh.as_os_str(),
+    ]);
     assert!(!o.status.success());
     assert!(!fresh.exists());
     let hidden: Vec<_> = std::fs::read_dir(tmp.path())
@@ -135,7 +155,12 @@ fn item2_a_failing_validate_leaves_the_target_as_it_was() {
     let foreign = tmp.path().join("foreign");
     std::fs::create_dir(&foreign).unwrap();
     std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
-    let o = run(&[os("validate"), plan.as_os_str(), os("--out"), foreign.as_os_str()]);
+    let o = run(&[
+        os("validate"),
+        plan.as_os_str(),
+        os("--out"),
+        foreign.as_os_str(),
+    ]);
     assert!(!o.status.success());
     assert_eq!(std::fs::read_dir(&foreign).unwrap().count(), 1);
 }
@@ -152,12 +177,20 @@ fn item3_a_study_folder_refuses_another_study_or_configuration_and_a_second_run(
         // while it is held, a second run is refused and says so
         let o = run(&[os("study"), os("perreault"), os("--out"), out.as_os_str()]);
         assert!(!o.status.success());
-        assert!(stderr(&o).contains("refused, not waited for"), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("refused, not waited for"),
+            "{}",
+            stderr(&o)
+        );
         drop(f);
     }
     let o = run(&[os("study"), os("perreault"), os("--out"), out.as_os_str()]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("holds a `bluemel` study"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("holds a `bluemel` study"),
+        "{}",
+        stderr(&o)
+    );
     // the same study with another configuration
     let cfg = tmp.path().join("c.toml");
     std::fs::write(&cfg, "seed = 2\n").unwrap();
@@ -170,7 +203,11 @@ fn item3_a_study_folder_refuses_another_study_or_configuration_and_a_second_run(
         out.as_os_str(),
     ]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("another configuration"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("another configuration"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.join("results.json").exists());
     // a folder with files but no manifest
     let other = tmp.path().join("o");
@@ -212,7 +249,10 @@ fn item15_every_output_path_is_checked_before_the_work() {
     ]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("/nonexistent"), "{}", stderr(&o));
-    assert!(!out.exists(), "the CSV was written before the plot path was checked");
+    assert!(
+        !out.exists(),
+        "the CSV was written before the plot path was checked"
+    );
 }
 
 #[test]
@@ -225,7 +265,12 @@ fn item18_a_closed_stdout_ends_quietly() {
         .spawn()
         .unwrap();
     let mut first = [0u8; 16];
-    child.stdout.as_mut().unwrap().read_exact(&mut first).unwrap();
+    child
+        .stdout
+        .as_mut()
+        .unwrap()
+        .read_exact(&mut first)
+        .unwrap();
     drop(child.stdout.take()); // the reader goes away, as `head -1` does
     let o = child.wait_with_output().unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
@@ -253,7 +298,10 @@ fn item20_read_only_outputs_and_links_are_not_replaced() {
         std::os::unix::fs::symlink(&target, &link).unwrap();
         let o = run(&[os("simulate"), x.as_os_str(), os("--out"), link.as_os_str()]);
         assert!(!o.status.success());
-        assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep");
     }
 }
@@ -273,7 +321,12 @@ fn experiment_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
 /// `simulate FILE` must fail, leave no trace file, and say each of `needles`.
 fn refused(file: &Path, needles: &[&str]) {
     let out = file.with_extension("csv");
-    let o = run(&[os("simulate"), file.as_os_str(), os("--out"), out.as_os_str()]);
+    let o = run(&[
+        os("simulate"),
+        file.as_os_str(),
+        os("--out"),
+        out.as_os_str(),
+    ]);
     let e = stderr(&o);
     assert!(!o.status.success(), "{}: accepted", file.display());
     for n in needles {
@@ -288,9 +341,18 @@ fn item6_absurd_sizes_are_refused_before_work_with_file_line_and_key() {
     let d = tmp.path();
     for (i, (edits, key)) in [
         (vec![("duration_s = 0.3", "duration_s = 1e6")], "duration_s"),
-        (vec![("duration_s = 0.3", "duration_s = 1e16")], "duration_s"),
-        (vec![("duration_s = 0.3", "duration_s = 1e17")], "duration_s"),
-        (vec![("duration_s = 0.3", "duration_s = 1e300")], "duration_s"),
+        (
+            vec![("duration_s = 0.3", "duration_s = 1e16")],
+            "duration_s",
+        ),
+        (
+            vec![("duration_s = 0.3", "duration_s = 1e17")],
+            "duration_s",
+        ),
+        (
+            vec![("duration_s = 0.3", "duration_s = 1e300")],
+            "duration_s",
+        ),
         (
             vec![("duration_s = 0.3", "duration_s = 0.3\noutput_rate_hz = 1e9")],
             "output_rate_hz",
@@ -332,7 +394,8 @@ fn item6_absurd_sizes_are_refused_before_work_with_file_line_and_key() {
 #[test]
 fn item7_protocol_expansion_is_bounded_by_the_stimulus_cap() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(repo().join("examples/data/work-loop-protocol.ddf")).unwrap();
+    let text =
+        std::fs::read_to_string(repo().join("examples/data/work-loop-protocol.ddf")).unwrap();
     let line = text
         .lines()
         .find(|l| l.contains("Stimulus-Train"))
@@ -348,7 +411,9 @@ fn item7_protocol_expansion_is_bounded_by_the_stimulus_cap() {
     let o = run(&[os("inspect"), f.as_os_str()]);
     let e = stderr(&o);
     assert!(
-        !text.lines().any(|l| l.starts_with("Sample") && l.contains("\tStim")),
+        !text
+            .lines()
+            .any(|l| l.starts_with("Sample") && l.contains("\tStim")),
         "the example must take its stimuli from the protocol"
     );
     assert!(!o.status.success());
@@ -406,7 +471,8 @@ fn item10_lengths_outside_the_models_domain_are_refused_and_short_files_warned()
         &experiment_with(d, "iso.toml", &[("length_mm = 1.65", "length_mm = -1.0")]),
         &["iso.toml:", "length_mm", "> 0"],
     );
-    let work_loop = std::fs::read_to_string(repo().join("examples/stick-insect-work-loop.toml")).unwrap();
+    let work_loop =
+        std::fs::read_to_string(repo().join("examples/stick-insect-work-loop.toml")).unwrap();
     let amplitude = work_loop
         .lines()
         .find(|l| l.starts_with("amplitude_mm"))
@@ -438,7 +504,11 @@ fn item10_lengths_outside_the_models_domain_are_refused_and_short_files_warned()
     let out = d.join("short.csv");
     let o = run(&[os("simulate"), f.as_os_str(), os("--out"), out.as_os_str()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("warning") && stderr(&o).contains("ends at 0.1 s"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning") && stderr(&o).contains("ends at 0.1 s"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -449,7 +519,11 @@ fn item11_truncated_recordings_are_errors() {
     std::fs::write(&csv, "time_s,length_mm,force_N\n0,1,9.04716\n0.001,1,9").unwrap();
     let o = run(&[os("inspect"), csv.as_os_str()]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("cut.csv:3") && stderr(&o).contains("cut short"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("cut.csv:3") && stderr(&o).contains("cut short"),
+        "{}",
+        stderr(&o)
+    );
     let sto = d.join("cut.sto");
     std::fs::write(
         &sto,
@@ -463,14 +537,22 @@ fn item11_truncated_recordings_are_errors() {
     std::fs::write(&sto, "x\nnRows=abc\nendheader\ntime\tforce_N\n0\t1\n").unwrap();
     let o = run(&[os("inspect"), sto.as_os_str()]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("abc.sto:2") && stderr(&o).contains("nRows=abc"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("abc.sto:2") && stderr(&o).contains("nRows=abc"),
+        "{}",
+        stderr(&o)
+    );
     let ddf = std::fs::read_to_string(repo().join("examples/data/lever-100hz.ddf")).unwrap();
     let cut = d.join("cut.ddf");
     let trimmed = ddf.trim_end_matches(['\n', '\r']);
     std::fs::write(&cut, &trimmed[..trimmed.len() - 2]).unwrap();
     let o = run(&[os("inspect"), cut.as_os_str()]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("cut.ddf") && stderr(&o).contains("cut short"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("cut.ddf") && stderr(&o).contains("cut short"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -483,14 +565,21 @@ fn item12_and_13_inputs_accepted_without_a_word_are_refused() {
         &["cv.toml:", "cv", "at most 2"],
     );
     refused(
-        &experiment_with(d, "pulse.toml", &[(train, &format!("{train}\npulse_width_s = 0.5"))]),
+        &experiment_with(
+            d,
+            "pulse.toml",
+            &[(train, &format!("{train}\npulse_width_s = 0.5"))],
+        ),
         &["pulse.toml:", "pulse_width_s", "shortest interval"],
     );
     refused(
         &experiment_with(
             d,
             "gompertz.toml",
-            &[("preset = \"stick_insect_E\"", "preset = \"stick_insect_E\"\n[model.parameters]\ngompertz_b = -0.2")],
+            &[(
+                "preset = \"stick_insect_E\"",
+                "preset = \"stick_insect_E\"\n[model.parameters]\ngompertz_b = -0.2",
+            )],
         ),
         &["gompertz.toml:", "gompertz_b"],
     );
@@ -549,7 +638,13 @@ fn item12_and_13_inputs_accepted_without_a_word_are_refused() {
         assert!(!o.status.success(), "plan{i} accepted");
         // the error names the plan and the line of the key
         let located = format!("plan{i}.toml:");
-        assert!(e.contains(&located) && e.split(&located).nth(1).is_some_and(|r| r.starts_with(|c: char| c.is_ascii_digit())), "plan{i}: {e}");
+        assert!(
+            e.contains(&located)
+                && e.split(&located)
+                    .nth(1)
+                    .is_some_and(|r| r.starts_with(|c: char| c.is_ascii_digit())),
+            "plan{i}: {e}"
+        );
         for n in needles {
             assert!(e.contains(n), "plan{i}: `{n}` not in {e}");
         }
@@ -605,8 +700,15 @@ fn item17_run_time_errors_name_the_file() {
     );
     let out = tmp.path().join("heun.csv");
     let o = run(&[os("simulate"), f.as_os_str(), os("--out"), out.as_os_str()]);
-    assert!(!o.status.success(), "heun at 1 ms ran the four-element model");
-    assert!(stderr(&o).contains("heun.toml") && stderr(&o).contains("non-finite"), "{}", stderr(&o));
+    assert!(
+        !o.status.success(),
+        "heun at 1 ms ran the four-element model"
+    );
+    assert!(
+        stderr(&o).contains("heun.toml") && stderr(&o).contains("non-finite"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -653,7 +755,11 @@ fn the_isotonic_burst_example_runs_with_scaling_up_to_40() {
     assert!(base.contains("scaling = 3.4"));
     for scaling in [10, 20, 30, 40] {
         let f = tmp.path().join(format!("burst{scaling}.toml"));
-        std::fs::write(&f, base.replace("scaling = 3.4", &format!("scaling = {scaling}.0"))).unwrap();
+        std::fs::write(
+            &f,
+            base.replace("scaling = 3.4", &format!("scaling = {scaling}.0")),
+        )
+        .unwrap();
         let out = tmp.path().join(format!("burst{scaling}.csv"));
         let o = run(&[os("simulate"), f.as_os_str(), os("--out"), out.as_os_str()]);
         assert!(o.status.success(), "scaling {scaling}: {}", stderr(&o));
@@ -665,21 +771,47 @@ fn the_isotonic_burst_example_runs_with_scaling_up_to_40() {
 #[test]
 fn an_unresolved_explicit_run_is_warned_about_and_refused_with_strict() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(repo().join("examples/cat-soleus-perturbation.toml")).unwrap();
+    let text =
+        std::fs::read_to_string(repo().join("examples/cat-soleus-perturbation.toml")).unwrap();
     assert!(text.contains("step_s = 1e-4"));
     let coarse = tmp.path().join("coarse.toml");
     std::fs::write(&coarse, text.replace("step_s = 1e-4", "step_s = 1e-3")).unwrap();
     let out = tmp.path().join("coarse.csv");
-    let o = run(&[os("simulate"), coarse.as_os_str(), os("--out"), out.as_os_str()]);
+    let o = run(&[
+        os("simulate"),
+        coarse.as_os_str(),
+        os("--out"),
+        out.as_os_str(),
+    ]);
     assert!(o.status.success());
-    assert!(stderr(&o).contains("warning") && stderr(&o).contains("sdirk2"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning") && stderr(&o).contains("sdirk2"),
+        "{}",
+        stderr(&o)
+    );
     let strict = tmp.path().join("strict.csv");
-    let o = run(&[os("simulate"), coarse.as_os_str(), os("--out"), strict.as_os_str(), os("--strict")]);
-    assert!(!o.status.success() && stderr(&o).contains("--strict"), "{}", stderr(&o));
+    let o = run(&[
+        os("simulate"),
+        coarse.as_os_str(),
+        os("--out"),
+        strict.as_os_str(),
+        os("--strict"),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--strict"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!strict.exists());
     let fine = tmp.path().join("fine.toml");
     std::fs::write(&fine, &text).unwrap();
-    let o = run(&[os("simulate"), fine.as_os_str(), os("--out"), tmp.path().join("fine.csv").as_os_str(), os("--strict")]);
+    let o = run(&[
+        os("simulate"),
+        fine.as_os_str(),
+        os("--out"),
+        tmp.path().join("fine.csv").as_os_str(),
+        os("--strict"),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 }

@@ -93,7 +93,10 @@ fn default_study_writes_tables_figures_and_p_values_and_resumes_after_a_kill() {
     assert_eq!(results(&part), results(&full), "resumed results differ");
     // run statistics live in run.json, so the results are the same to the byte
     let bytes = |d: &Path| std::fs::read(d.join("results.json")).unwrap();
-    assert!(bytes(&part) == bytes(&full), "resumed results.json is not byte-identical");
+    assert!(
+        bytes(&part) == bytes(&full),
+        "resumed results.json is not byte-identical"
+    );
     assert!(part.join("run.json").exists());
 }
 

@@ -87,11 +87,7 @@ pub fn spikes(rate_hz: f64, span_s: f64) -> Result<usize, ParamError> {
 
 /// Points of a signal grid of `span_s` at `rate_hz` points per second; `field` and `value`
 /// name the parameter that sets the density.
-pub fn signal_points(
-    field: &'static str,
-    value: f64,
-    points: f64,
-) -> Result<usize, ParamError> {
+pub fn signal_points(field: &'static str, value: f64, points: f64) -> Result<usize, ParamError> {
     count(
         field,
         value,
@@ -109,10 +105,22 @@ mod tests {
     #[test]
     fn the_probes_of_the_issue_are_refused_with_their_key() {
         assert_eq!(output_samples(1e6, 1000.0).unwrap_err().field, "duration_s");
-        assert_eq!(output_samples(1e16, 1000.0).unwrap_err().field, "duration_s");
-        assert_eq!(output_samples(1e300, 1000.0).unwrap_err().field, "duration_s");
-        assert_eq!(output_samples(1.0, 1e9).unwrap_err().field, "output_rate_hz");
-        assert_eq!(output_samples(f64::INFINITY, 1e3).unwrap_err().field, "duration_s");
+        assert_eq!(
+            output_samples(1e16, 1000.0).unwrap_err().field,
+            "duration_s"
+        );
+        assert_eq!(
+            output_samples(1e300, 1000.0).unwrap_err().field,
+            "duration_s"
+        );
+        assert_eq!(
+            output_samples(1.0, 1e9).unwrap_err().field,
+            "output_rate_hz"
+        );
+        assert_eq!(
+            output_samples(f64::INFINITY, 1e3).unwrap_err().field,
+            "duration_s"
+        );
         assert_eq!(fixed_steps(1.0, 1e-12).unwrap_err().field, "step_s");
         assert_eq!(spikes(1e9, 1.0).unwrap_err().field, "rate_hz");
         assert_eq!(output_samples(1.6, 1000.0).unwrap(), 1601);

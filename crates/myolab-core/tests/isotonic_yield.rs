@@ -21,7 +21,11 @@ fn run(activation: f64, step_s: f64) -> Vec<f64> {
     };
     let s = simulate(&m, &mut Sdirk2::new(step_s, 1e-10).unwrap(), &p)
         .unwrap_or_else(|e| panic!("activation {activation}, step {step_s}: {e}"));
-    assert_eq!(s.lever_switches_s.first(), Some(&0.0), "the lever yields at once");
+    assert_eq!(
+        s.lever_switches_s.first(),
+        Some(&0.0),
+        "the lever yields at once"
+    );
     s.trace.column("length_mm").unwrap().to_vec()
 }
 
@@ -36,6 +40,9 @@ fn the_lever_yields_at_t0_with_the_default_integrator_for_every_activation() {
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max);
         assert!(err < 1e-6, "activation {a}: {err} mm from the 10 µs run");
-        assert!(coarse.last().unwrap() < &1.6, "activation {a}: the muscle shortened");
+        assert!(
+            coarse.last().unwrap() < &1.6,
+            "activation {a}: the muscle shortened"
+        );
     }
 }

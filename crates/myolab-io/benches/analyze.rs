@@ -72,9 +72,10 @@ fn benches(c: &mut Criterion) {
             y
         })
     });
-    g.bench_function("workloop_batch_100_files_read_and_analysed_2_threads", |b| {
-        b.iter(|| analyse(black_box(&paths)))
-    });
+    g.bench_function(
+        "workloop_batch_100_files_read_and_analysed_2_threads",
+        |b| b.iter(|| analyse(black_box(&paths))),
+    );
     g.finish();
 }
 

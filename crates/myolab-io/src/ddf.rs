@@ -524,13 +524,22 @@ pub fn write_lever_file(
     samples: impl IntoIterator<Item = (f64, f64, bool)>,
 ) -> std::io::Result<()> {
     writeln!(w, "DMCv5.3 Data File\nSample Frequency (Hz): {rate_hz}\nReference Area: NaN sq. mm\nReference Force: NaN mN\nReference Length: NaN mm\nCalibration Data:")?;
-    writeln!(w, "Channel\tAI0\tAI1\tAI2\tAI3\tAI4\tAI5\tAI6\tAI7\tAO0\tAO1")?;
+    writeln!(
+        w,
+        "Channel\tAI0\tAI1\tAI2\tAI3\tAI4\tAI5\tAI6\tAI7\tAO0\tAO1"
+    )?;
     writeln!(w, "Units\tmm\tmN\tTTL\t\t\t\t\t\tmm\tmN")?;
     writeln!(w, "Scale (units/V)\t1.000000\t500.000000\t0.200000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t1.000000\t500.000000")?;
     writeln!(w, "Offset (volts)\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000")?;
     writeln!(w, "TADs\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000\t0.000000")?;
-    writeln!(w, "Test Comments:\n\n\nProtocol Array:\n\n{protocol}\n\n\nTest Data in Volts:\n")?;
-    writeln!(w, "Sample\tAI0\tAI1\tAI2\tAI3\tAI4\tAI5\tAI6\tAI7\tAO0\tAO1\tStim")?;
+    writeln!(
+        w,
+        "Test Comments:\n\n\nProtocol Array:\n\n{protocol}\n\n\nTest Data in Volts:\n"
+    )?;
+    writeln!(
+        w,
+        "Sample\tAI0\tAI1\tAI2\tAI3\tAI4\tAI5\tAI6\tAI7\tAO0\tAO1\tStim"
+    )?;
     let mut k = 0usize;
     for (x, f, stim) in samples {
         // the monitor reads about 4 V during a pulse, with a little noise

@@ -60,12 +60,6 @@ fn content(path: &Path, what: impl Into<String>) -> IoError {
 impl LeverTrace {
     /// Read `path` and apply `corrections`.
     pub fn read(path: &Path, corrections: Corrections) -> Result<Self, IoError> {
-        if !(corrections.gear_ratio.is_finite() && corrections.gear_ratio > 0.0) {
-            return Err(content(
-                path,
-                format!("gear ratio {}: must be finite and > 0", corrections.gear_ratio),
-            ));
-        }
         // the readers apply the corrections (one place for every command)
         let map = ColumnMap {
             gear_ratio: Some(corrections.gear_ratio),
@@ -94,7 +88,10 @@ impl LeverTrace {
             .channel(Role::Length)
             .ok_or_else(|| content(&path, "no length (position) channel"))?;
         if linfo.unit != "mm" {
-            return Err(content(&path, format!("length in `{}`: expected mm", linfo.unit)));
+            return Err(content(
+                &path,
+                format!("length in `{}`: expected mm", linfo.unit),
+            ));
         }
         let position_mm = length.to_vec();
         let force_mn = force.iter().map(|f| f * to_mn).collect();
@@ -144,7 +141,9 @@ impl LeverTrace {
     /// The protocol's stimulus train: pulses and pulse rate.
     pub fn stimulus_train(&self) -> Option<(u32, f64)> {
         self.protocol.iter().find_map(|s| match s {
-            ProtocolStep::StimulusTrain { pulses, rate_hz, .. } => Some((*pulses, *rate_hz)),
+            ProtocolStep::StimulusTrain {
+                pulses, rate_hz, ..
+            } => Some((*pulses, *rate_hz)),
             _ => None,
         })
     }
@@ -153,12 +152,10 @@ impl LeverTrace {
         self.protocol
             .iter()
             .any(|s| matches!(s, ProtocolStep::StimulusTetanus { .. }))
-            || self
-                .stimulus
-                .windows(2)
-                .filter(|w| w[0] < 0.5 && w[1] >= 0.5)
-                .count()
-                > 1
+            || {
+                let mut edges = crate::recording::EdgeDetector::default();
+                self.stimulus.iter().filter(|&&v| edges.push(v)).count() > 1
+            }
     }
 }
 
@@ -210,12 +207,24 @@ pub fn isometric(
     let tetanus = trace.is_tetanus();
     let relaxing = relaxing.unwrap_or(if tetanus { &[] } else { &[90.0, 50.0] });
     let err = |e: myolab_core::analysis::AnalysisError| content(&trace.path, e.to_string());
-    let t = isometric::timing(&trace.time_s, &trace.force_mn, &trace.stimulus, rising, relaxing)
-        .map_err(err)?;
-    let half = isometric::timing(&trace.time_s, &trace.force_mn, &trace.stimulus, &[], &[50.0])
-        .ok()
-        .map(|h| h.relaxing[0].time_s - trace.time_s[t.peak])
-        .filter(|d| *d > 0.0);
+    let t = isometric::timing(
+        &trace.time_s,
+        &trace.force_mn,
+        &trace.stimulus,
+        rising,
+        relaxing,
+    )
+    .map_err(err)?;
+    let half = isometric::timing(
+        &trace.time_s,
+        &trace.force_mn,
+        &trace.stimulus,
+        &[],
+        &[50.0],
+    )
+    .ok()
+    .map(|h| h.relaxing[0].time_s - trace.time_s[t.peak])
+    .filter(|d| *d > 0.0);
     Ok(IsometricResult {
         file: file_name(&trace.path),
         stimulus_time_s: trace.time_s[t.stimulus],
@@ -329,8 +338,16 @@ pub fn file_name(p: &Path) -> String {
 /// Work and power per cycle of one work-loop recording.
 pub fn workloop(trace: &LeverTrace, o: &WorkloopOptions) -> Result<WorkloopResult, IoError> {
     let err = |e: myolab_core::analysis::AnalysisError| content(&trace.path, e.to_string());
-    let lo = trace.position_mm.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = trace.position_mm.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let lo = trace
+        .position_mm
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    let hi = trace
+        .position_mm
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
     let f = match o.cycle_frequency_hz.or_else(|| trace.cycle_frequency_hz()) {
         Some(f) => f,
         None if hi - lo < 1e-3 => {

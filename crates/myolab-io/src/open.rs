@@ -258,12 +258,11 @@ pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
         }
     }
     if stim.is_empty() && !header.protocol.is_empty() {
-        let p = protocol_stimulus_times(&header.protocol, last).map_err(|what| {
-            IoError::Content {
+        let p =
+            protocol_stimulus_times(&header.protocol, last).map_err(|what| IoError::Content {
                 path: header.path.clone(),
                 what,
-            }
-        })?;
+            })?;
         warnings.extend(p.warnings);
         stimulus_count = p.times_s.len();
         last_stimulus = p.times_s.last().copied().unwrap_or(f64::NAN);
@@ -492,7 +491,13 @@ pub fn import(
             }
             line.clear();
             let kept = std::iter::once(&true).chain(keep.iter());
-            for (i, v) in row.iter().zip(kept).filter(|(_, k)| **k).map(|(v, _)| v).enumerate() {
+            for (i, v) in row
+                .iter()
+                .zip(kept)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| v)
+                .enumerate()
+            {
                 if i > 0 {
                     line.push_str(delim);
                 }

@@ -277,8 +277,7 @@ fn same_file(_: &Path, _: &Path) -> bool {
 }
 
 fn is_ours_or_empty(dir: &Path) -> bool {
-    dir.join(MARKER).is_file()
-        || fs::read_dir(dir).map_or(false, |mut it| it.next().is_none())
+    dir.join(MARKER).is_file() || fs::read_dir(dir).map_or(false, |mut it| it.next().is_none())
 }
 
 /// Whether process `pid` is alive. Where that cannot be told (no `/proc`), it is taken to
@@ -445,11 +444,18 @@ mod tests {
             .file("--out", &other)
             .check()
             .unwrap_err());
-        assert!(e.contains("--out") && e.contains("experiment") && e.contains("x.toml"), "{e}");
+        assert!(
+            e.contains("--out") && e.contains("experiment") && e.contains("x.toml"),
+            "{e}"
+        );
         // a hard link is the same file too
         let link = d.path().join("y.toml");
         fs::hard_link(&x, &link).unwrap();
-        assert!(Outputs::new().reads("plan", &x).file("--out", &link).check().is_err());
+        assert!(Outputs::new()
+            .reads("plan", &x)
+            .file("--out", &link)
+            .check()
+            .is_err());
     }
 
     #[test]
@@ -538,7 +544,9 @@ mod tests {
         // a pid above the kernel's maximum (4194304) is never alive
         let dead = d.path().join(".trace.csv.4999999.tmp");
         let dead_dir = d.path().join(".out.4999999.tmpdir");
-        let live = d.path().join(format!(".trace.csv.{}.tmp", std::process::id()));
+        let live = d
+            .path()
+            .join(format!(".trace.csv.{}.tmp", std::process::id()));
         let other = d.path().join(".hidden.tmp");
         fs::write(&dead, "x").unwrap();
         fs::create_dir(&dead_dir).unwrap();

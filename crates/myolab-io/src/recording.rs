@@ -204,7 +204,12 @@ pub fn protocol_stimulus_times(
                         _ => None,
                     })
                     .fold(f64::NEG_INFINITY, f64::max);
-                let until = if *cycle_hz > 0.0 { stop.max(sine_end) } else { stop }.min(end_s);
+                let until = if *cycle_hz > 0.0 {
+                    stop.max(sine_end)
+                } else {
+                    stop
+                }
+                .min(end_s);
                 let cycles = if *cycle_hz > 0.0 {
                     ((until - start_s) * cycle_hz).ceil().max(1.0)
                 } else {
@@ -225,7 +230,12 @@ pub fn protocol_stimulus_times(
                     ));
                 }
                 for c in 0..cycles as usize {
-                    let cycle_start = start_s + if *cycle_hz > 0.0 { c as f64 / cycle_hz } else { 0.0 };
+                    let cycle_start = start_s
+                        + if *cycle_hz > 0.0 {
+                            c as f64 / cycle_hz
+                        } else {
+                            0.0
+                        };
                     if c > 0 && cycle_start >= until {
                         break;
                     }
@@ -436,7 +446,13 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn train(start_s: f64, offset_s: f64, rate_hz: f64, pulses: u32, cycle_hz: f64) -> ProtocolStep {
+    fn train(
+        start_s: f64,
+        offset_s: f64,
+        rate_hz: f64,
+        pulses: u32,
+        cycle_hz: f64,
+    ) -> ProtocolStep {
         ProtocolStep::StimulusTrain {
             start_s,
             offset_s,
@@ -467,7 +483,9 @@ mod tests {
         assert!((t[4] - (0.012 + 1.0 / 28.0)).abs() < 1e-12);
         assert!((t[20] - (0.012 + 5.0 / 28.0)).abs() < 1e-12);
         // without a sine the train stops at `Stop`
-        let t = protocol_stimulus_times(&[p[0].clone(), p[2].clone()], 0.3).unwrap().times_s;
+        let t = protocol_stimulus_times(&[p[0].clone(), p[2].clone()], 0.3)
+            .unwrap()
+            .times_s;
         assert_eq!(t.len(), 12);
     }
 
@@ -478,7 +496,11 @@ mod tests {
         let p = protocol_stimulus_times(&[train(0.0, -0.005, 1000.0, 10, 0.0)], 1.0).unwrap();
         assert_eq!(p.times_s.len(), 5);
         assert!(p.times_s.iter().all(|&t| t >= 0.0));
-        assert!(p.warnings[0].contains("5 protocol stimuli"), "{:?}", p.warnings);
+        assert!(
+            p.warnings[0].contains("5 protocol stimuli"),
+            "{:?}",
+            p.warnings
+        );
     }
 
     proptest! {

@@ -201,7 +201,6 @@ impl<R: BufRead> RowSource for StoSource<R> {
         self.rows_read += 1;
         Ok(true)
     }
-
 }
 
 /// Header keys that describe the storage layout, not the recording.

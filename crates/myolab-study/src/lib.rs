@@ -160,7 +160,14 @@ impl Runner {
             .map_err(|e| e.to_string())
     }
 
-    fn store<O: Serialize>(&self, path: &Path, key: &str, fingerprint: &str, seed: u64, out: &O) -> Result<(), StudyError> {
+    fn store<O: Serialize>(
+        &self,
+        path: &Path,
+        key: &str,
+        fingerprint: &str,
+        seed: u64,
+        out: &O,
+    ) -> Result<(), StudyError> {
         let output = serde_json::to_string(out).expect("outputs serialise");
         let raw = serde_json::value::RawValue::from_string(output).expect("valid JSON");
         let stored = Stored {

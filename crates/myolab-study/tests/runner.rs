@@ -256,7 +256,11 @@ fn edited_or_truncated_entries_are_recomputed_with_a_warning() {
     assert_eq!(again, reference, "an edited entry was used");
     assert_eq!((stats.loaded, stats.ran), (4, 2));
     assert_eq!(stats.warnings.len(), 2, "{:?}", stats.warnings);
-    assert!(stats.warnings.iter().any(|w| w.contains("checksum")), "{:?}", stats.warnings);
+    assert!(
+        stats.warnings.iter().any(|w| w.contains("checksum")),
+        "{:?}",
+        stats.warnings
+    );
     // and the recomputed entries verify again
     let (_, stats) = runner(dir.path(), 2).run(&tasks(6, &runs, None)).unwrap();
     assert_eq!((stats.loaded, stats.warnings.len()), (6, 0));

@@ -73,7 +73,11 @@ mod tests {
         let f = butter2(0.05).unwrap();
         // scipy.signal.butter(2, 0.05) gives these (a different implementation: poles and
         // zeros through its own bilinear transform)
-        let b = [0.005542717210280682, 0.011085434420561363, 0.005542717210280682];
+        let b = [
+            0.005542717210280682,
+            0.011085434420561363,
+            0.005542717210280682,
+        ];
         let a = [1.0, -1.7786317778245846, 0.8008026466657073];
         for i in 0..3 {
             assert!((f.b[i] - b[i]).abs() < 1e-15, "b{i} {}", f.b[i]);

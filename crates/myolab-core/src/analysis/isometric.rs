@@ -34,11 +34,17 @@ pub fn timing(
     relaxing: &[f64],
 ) -> Result<Timing, AnalysisError> {
     if force.is_empty() || force.len() != time_s.len() || stimulus.len() != force.len() {
-        return Err(AnalysisError::input("recording", "time, force and stimulus differ in length or are empty"));
+        return Err(AnalysisError::input(
+            "recording",
+            "time, force and stimulus differ in length or are empty",
+        ));
     }
     for &p in rising.iter().chain(relaxing) {
         if !(p > 0.0 && p < 100.0) {
-            return Err(AnalysisError::input("set point", format!("{p} %: set points lie strictly between 0 and 100")));
+            return Err(AnalysisError::input(
+                "set point",
+                format!("{p} %: set points lie strictly between 0 and 100"),
+            ));
         }
     }
     let first_max = |v: &[f64]| {
@@ -52,7 +58,10 @@ pub fn timing(
     };
     let stim = first_max(stimulus);
     if !(stimulus[stim] > 0.0) {
-        return Err(AnalysisError::input("stimulus", "the stimulus channel never rises above 0"));
+        return Err(AnalysisError::input(
+            "stimulus",
+            "the stimulus channel never rises above 0",
+        ));
     }
     let peak = first_max(force);
     let (fs, fp) = (force[stim], force[peak]);
@@ -64,7 +73,10 @@ pub fn timing(
             force_mn: force[i],
         })
         .ok_or_else(|| {
-            AnalysisError::input("set point", format!("no sample exceeds the {phase} {p} % force {}", level(p)))
+            AnalysisError::input(
+                "set point",
+                format!("no sample exceeds the {phase} {p} % force {}", level(p)),
+            )
         })
     };
     let rising = rising
@@ -108,7 +120,14 @@ mod tests {
         assert_eq!((r.stimulus, r.peak), (10, 20));
         // 10 %: force 20; first sample above is 12 (30). 90 %: 100; first above is 20 (110)
         assert_eq!(r.rising[0].time_s, t[12]);
-        assert_eq!(r.rising[1], SetPoint { percent: 90.0, time_s: t[20], force_mn: 110.0 });
+        assert_eq!(
+            r.rising[1],
+            SetPoint {
+                percent: 90.0,
+                time_s: t[20],
+                force_mn: 110.0
+            }
+        );
         // relaxing 90 %: last sample above 100 is 21 (105); 50 %: above 60, sample 29 (65)
         assert_eq!(r.relaxing[0].time_s, t[21]);
         assert_eq!(r.relaxing[1].force_mn, 65.0);

@@ -55,7 +55,9 @@ pub fn cycles(
         ));
     }
     let n = position_mm.len();
-    let smooth = butter2(0.05).expect("0.05 is inside (0, 1)").filtfilt(position_mm);
+    let smooth = butter2(0.05)
+        .expect("0.05 is inside (0, 1)")
+        .filtfilt(position_mm);
     let q = ((0.25 * sample_rate_hz / cycle_frequency_hz).floor() - 1.0).max(1.0) as usize;
     let peaks = findpeaks(&smooth, q, q);
     if peaks.is_empty() {
@@ -178,7 +180,13 @@ pub fn analyze(
             f64::NAN
         };
         let percent_of_cycle = (0..m)
-            .map(|i| if m > 1 { 100.0 * i as f64 / (m - 1) as f64 } else { 0.0 })
+            .map(|i| {
+                if m > 1 {
+                    100.0 * i as f64 / (m - 1) as f64
+                } else {
+                    0.0
+                }
+            })
             .collect();
         out.push(Cycle {
             number: c,
@@ -223,7 +231,10 @@ mod tests {
         let n = 8000;
         let t: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
         let x: Vec<f64> = t.iter().map(|t| a * (2.0 * PI * f * t).sin()).collect();
-        let force: Vec<f64> = t.iter().map(|t| f0 + b * (2.0 * PI * f * t).cos()).collect();
+        let force: Vec<f64> = t
+            .iter()
+            .map(|t| f0 + b * (2.0 * PI * f * t).cos())
+            .collect();
         let labels = cycles(&x, fs, f, CycleDef::PeakToPeak).unwrap();
         let total = *labels.iter().max().unwrap();
         assert_eq!(total, 7, "eight crests, seven complete peak-to-peak cycles");
@@ -231,10 +242,18 @@ mod tests {
         let work = -PI * a * b * 1e-6;
         for c in &res {
             assert_eq!(c.velocity_m_per_s.len(), 1000, "a cycle is fs/f samples");
-            assert!((c.work_j - work).abs() < 1e-4 * work.abs(), "{} vs {work}", c.work_j);
+            assert!(
+                (c.work_j - work).abs() < 1e-4 * work.abs(),
+                "{} vs {work}",
+                c.work_j
+            );
             let power = work * f;
             // the mean over all samples but the first, and the filter's small attenuation
-            assert!((c.net_power_w - power).abs() < 2e-3 * power.abs(), "{} vs {power}", c.net_power_w);
+            assert!(
+                (c.net_power_w - power).abs() < 2e-3 * power.abs(),
+                "{} vs {power}",
+                c.net_power_w
+            );
             assert_eq!(c.percent_of_cycle[0], 0.0);
             assert_eq!(*c.percent_of_cycle.last().unwrap(), 100.0);
             assert!(c.velocity_m_per_s[0].is_nan() && c.power_w[0].is_nan());
@@ -247,7 +266,11 @@ mod tests {
         let res = analyze(&x, &in_phase, &labels, &[3], fs, -1.0).unwrap();
         let (xa, xb) = (a * (2.0 * PI * f / fs).cos(), a);
         let gap = -(f0 * (xb - xa) + 5.0 * (xb * xb - xa * xa)) * 1e-6;
-        assert!((res[0].work_j - gap).abs() < 1e-3 * gap.abs(), "{} vs {gap}", res[0].work_j);
+        assert!(
+            (res[0].work_j - gap).abs() < 1e-3 * gap.abs(),
+            "{} vs {gap}",
+            res[0].work_j
+        );
         assert!(analyze(&x, &force, &labels, &[8], fs, -1.0).is_err());
     }
 

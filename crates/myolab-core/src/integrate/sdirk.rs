@@ -28,11 +28,7 @@ pub struct Sdirk2 {
 }
 
 /// The Newton update of a stage: solve `(I − γh J) dz = −r` for the stage residual `r`.
-fn newton_direction<const N: usize>(
-    j: &[[f64; N]; N],
-    r: &[f64; N],
-    gh: f64,
-) -> Option<[f64; N]> {
+fn newton_direction<const N: usize>(j: &[[f64; N]; N], r: &[f64; N], gh: f64) -> Option<[f64; N]> {
     let mut a = [[0.0; N]; N];
     let mut g = [0.0; N];
     for row in 0..N {
@@ -111,7 +107,7 @@ impl Sdirk2 {
             (r, n)
         };
         let mut z = guess;
-        let (mut f, mut j) = sys.rhs_and_jacobian(t, &z);
+        let (f, mut j) = sys.rhs_and_jacobian(t, &z);
         self.stats.rhs_evaluations += 1;
         self.stats.jacobian_evaluations += 1;
         let (mut r, mut rn) = resid(&z, &f);
@@ -131,7 +127,11 @@ impl Sdirk2 {
                 self.stats.rhs_evaluations += 1;
                 self.stats.jacobian_evaluations += 1;
                 let (rt, rtn) = resid(&zt, &ft);
-                if rtn.is_finite() && (rtn <= (1.0 - 1e-4 * lam) * rn || lam < 1.0 / 1024.0) {
+                let last = lam < 1.0 / 1024.0;
+                if !rtn.is_finite() && last {
+                    return None; // no finite point along the Newton direction
+                }
+                if rtn.is_finite() && (rtn <= (1.0 - 1e-4 * lam) * rn || last) {
                     if !(rtn < rn) && rtn > self.newton_tol {
                         return None; // stalled: no step reduces the residual
                     }
@@ -139,7 +139,7 @@ impl Sdirk2 {
                     for i in 0..N {
                         step = step.max((lam * dz[i]).abs() / (1.0 + zt[i].abs()));
                     }
-                    (z, f, j, r, rn) = (zt, ft, jt, rt, rtn);
+                    (z, j, r, rn) = (zt, jt, rt, rtn);
                     if step <= self.newton_tol || rn <= self.newton_tol * 1e-3 {
                         return Some(z);
                     }
@@ -148,7 +148,6 @@ impl Sdirk2 {
                 lam *= 0.5;
             }
         }
-        let _ = f;
         None
     }
 

@@ -283,8 +283,16 @@ impl BandLimitedNoise {
             ));
         }
         let min_points = (16.0 * bandwidth_hz * duration_s).max(1000.0 * duration_s);
-        let field = if bandwidth_hz > 62.5 { "bandwidth_hz" } else { "duration_s" };
-        let value = if field == "bandwidth_hz" { bandwidth_hz } else { duration_s };
+        let field = if bandwidth_hz > 62.5 {
+            "bandwidth_hz"
+        } else {
+            "duration_s"
+        };
+        let value = if field == "bandwidth_hz" {
+            bandwidth_hz
+        } else {
+            duration_s
+        };
         let n = crate::limits::signal_points(field, value, min_points)?.next_power_of_two();
         let mut planner = RealFftPlanner::<f64>::new();
         let c2r = planner.plan_fft_inverse(n);
@@ -430,26 +438,42 @@ mod tests {
 
     #[test]
     fn programs_that_reach_zero_length_are_refused_with_their_key() {
-        assert_eq!(LengthProgram::constant(-1.0).unwrap_err().field, "length_mm");
-        assert_eq!(LengthProgram::ramp(1.65, -5.0, 1.0, 0.0).unwrap_err().field, "end_mm");
         assert_eq!(
-            LengthProgram::sine(1.65, 500.0, 1.0, 1.0, 0.0, 0.0).unwrap_err().field,
+            LengthProgram::constant(-1.0).unwrap_err().field,
+            "length_mm"
+        );
+        assert_eq!(
+            LengthProgram::ramp(1.65, -5.0, 1.0, 0.0).unwrap_err().field,
+            "end_mm"
+        );
+        assert_eq!(
+            LengthProgram::sine(1.65, 500.0, 1.0, 1.0, 0.0, 0.0)
+                .unwrap_err()
+                .field,
             "amplitude_mm"
         );
         assert_eq!(
-            BandLimitedNoise::new(5.0, 8.0, 5.0, 1.0, 1, 0.0).unwrap_err().field,
+            BandLimitedNoise::new(5.0, 8.0, 5.0, 1.0, 1, 0.0)
+                .unwrap_err()
+                .field,
             "peak_mm"
         );
         assert_eq!(
-            LengthProgram::sampled(vec![0.0, 1.0], vec![1.0, 0.0]).unwrap_err().field,
+            LengthProgram::sampled(vec![0.0, 1.0], vec![1.0, 0.0])
+                .unwrap_err()
+                .field,
             "length_samples"
         );
         assert_eq!(
-            BandLimitedNoise::new(57.0, 8.0, 1e9, 2.0, 1, 0.0).unwrap_err().field,
+            BandLimitedNoise::new(57.0, 8.0, 1e9, 2.0, 1, 0.0)
+                .unwrap_err()
+                .field,
             "bandwidth_hz"
         );
         assert_eq!(
-            BandLimitedNoise::new(57.0, 8.0, 5.0, 1e9, 1, 0.0).unwrap_err().field,
+            BandLimitedNoise::new(57.0, 8.0, 5.0, 1e9, 1, 0.0)
+                .unwrap_err()
+                .field,
             "duration_s"
         );
     }

@@ -194,11 +194,15 @@ mod tests {
             "rate_hz"
         );
         assert_eq!(
-            SpikeTrain::random_interval(10.0, 1e6, 0.0, 1.0, 1).unwrap_err().field,
+            SpikeTrain::random_interval(10.0, 1e6, 0.0, 1.0, 1)
+                .unwrap_err()
+                .field,
             "cv"
         );
         assert_eq!(
-            SpikeTrain::random_interval(10.0, 1000.0, 0.0, 0.8, 1).unwrap_err().field,
+            SpikeTrain::random_interval(10.0, 1000.0, 0.0, 0.8, 1)
+                .unwrap_err()
+                .field,
             "cv"
         );
         assert!(SpikeTrain::random_interval(10.0, 2.0, 0.0, 0.8, 1).is_ok());
