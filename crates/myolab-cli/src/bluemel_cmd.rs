@@ -1,11 +1,12 @@
 //! `myolab study bluemel`: the muscle-specific vs mean-parameter study of Blümel et al.
 //! (2012), on the virtual population or on the user's recordings; tables, figures, report.
 
-use crate::experiment::{resolve, ConfigError, ModelCfg, ModelKind};
 use anyhow::{anyhow, bail, Result};
 use myolab_core::model::{FourElementParams, MassReading};
 use myolab_io::atomic::write_string_atomic;
 use myolab_io::recording::Role;
+use myolab_pipeline::experiment::{resolve, ModelCfg, ModelKind};
+use myolab_pipeline::ConfigError;
 use myolab_report::bars::{BarChart, Bars};
 use myolab_report::{Figure, Panel, Series};
 use myolab_study::bluemel::{
@@ -62,7 +63,9 @@ fn design(cfg: &StudyConfig, dir: &Path) -> Result<Design> {
                     files.len()
                 );
             }
-            let read = |p: &PathBuf| crate::experiment::read_stimulus_file(&resolve(dir, p), None);
+            let read = |p: &PathBuf| {
+                myolab_pipeline::experiment::read_stimulus_file(&resolve(dir, p), None)
+            };
             Patterns([read(&files[0])?, read(&files[1])?, read(&files[2])?])
         }
     };
@@ -101,7 +104,7 @@ fn design(cfg: &StudyConfig, dir: &Path) -> Result<Design> {
         .build()
         .map_err(|e| anyhow!("[[muscle]] {}: {}", m.name, e.message))?;
         let params: FourElementParams = match built {
-            crate::experiment::BuiltModel::Four(f) => *f.params(),
+            myolab_pipeline::experiment::BuiltModel::Four(f) => *f.params(),
             _ => unreachable!("four-element kind"),
         };
         let known: Vec<String> = CONDITIONS.iter().map(|c| c.key()).collect();
@@ -203,7 +206,7 @@ pub fn bluemel_cmd(
         Some(p) => {
             let text = crate::read_text(p)?;
             let cfg: StudyConfig = crate::parse_toml(p, &text)?;
-            (cfg, text, crate::plan::plan_dir(p))
+            (cfg, text, myolab_pipeline::plan::plan_dir(p))
         }
         None => (StudyConfig::default(), String::new(), PathBuf::from(".")),
     };
@@ -213,7 +216,7 @@ pub fn bluemel_cmd(
         // the configuration as resolved: defaults filled in, paths from the config's folder
         let resolved = serde_json::json!({
             "seed": design.base_seed,
-            "pattern_files": cfg.pattern_files.as_ref().map(|f| f.iter().map(|p| crate::experiment::resolve(&dir, p)).collect::<Vec<_>>()),
+            "pattern_files": cfg.pattern_files.as_ref().map(|f| f.iter().map(|p| myolab_pipeline::experiment::resolve(&dir, p)).collect::<Vec<_>>()),
             "muscles": cfg.muscles,
         });
         let folder = crate::study_folder(out, "bluemel", &resolved)?;

@@ -3,10 +3,11 @@
 //! Each demo simulation is an experiment file held as text here and run through exactly
 //! the code path of `myolab simulate`, so the demo is also a test of that path.
 
-use crate::{parse_experiment, plot, run};
+use crate::{parse_toml, plot};
 use anyhow::{Context, Result};
 use myolab_io::atomic::write_string_atomic;
 use myolab_io::trace_csv::write_trace_csv;
+use myolab_pipeline::run;
 use myolab_report::{Figure, Panel, Series, PALETTE};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -128,7 +129,7 @@ pub fn run(target: &Path, json: bool) -> Result<()> {
     let mut rows = Vec::new();
     let simulate = |rel: &str, text: String| -> Result<run::RunOutput> {
         let label = Path::new("demo").join(rel);
-        let exp = parse_experiment(&label, &text)?;
+        let exp: myolab_pipeline::Experiment = parse_toml(&label, &text)?;
         let r = run::run_experiment(&exp, Path::new("."))?;
         write_trace_csv(&out.join(format!("{rel}.csv")), &r.sim.trace)?;
         let fig = plot::trace_figure(&r.summary.name, &r.sim.trace, &r.spikes);

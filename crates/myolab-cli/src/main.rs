@@ -3,20 +3,16 @@
 mod analyze_cmd;
 mod bluemel_cmd;
 mod demo;
-mod experiment;
-mod locate;
 mod models_cmd;
 mod osim_cmd;
 mod perreault_cmd;
-mod plan;
 mod plot;
 mod plot_cmd;
 mod recordings_cmd;
-mod run;
 mod screen_cmd;
 mod validate_cmd;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -292,89 +288,25 @@ fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
-/// Largest configuration file (experiment, plan, study configuration, column map) read.
-pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
-
-/// Read a configuration file as text: at most [`MAX_CONFIG_BYTES`] (so `/dev/zero` is an
-/// error, not an exhausted memory), UTF-8, a byte-order mark dropped.
-pub fn read_text(path: &Path) -> Result<String> {
-    use std::io::Read;
-    let file =
-        std::fs::File::open(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_CONFIG_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    if bytes.len() as u64 > MAX_CONFIG_BYTES {
-        anyhow::bail!(
-            "{}: larger than {} MiB: not a configuration file",
-            path.display(),
-            MAX_CONFIG_BYTES >> 20
-        );
-    }
-    let mut text = String::from_utf8(bytes).map_err(|e| {
-        anyhow::anyhow!(
-            "{}: not UTF-8 text (byte {})",
-            path.display(),
-            e.utf8_error().valid_up_to() + 1
-        )
-    })?;
-    if text.starts_with('\u{feff}') {
-        text.drain(..3);
-    }
-    Ok(text)
-}
+pub use myolab_pipeline::text::{parse_toml, read_text};
+use myolab_pipeline::{experiment, run};
 
 /// Read and parse an experiment file; errors name the file and line.
 pub fn load_experiment(path: &Path) -> Result<(experiment::Experiment, String)> {
-    let text = crate::read_text(path)?;
-    let exp = parse_experiment(path, &text)?;
-    Ok((exp, text))
+    Ok(myolab_pipeline::load_toml(path)?)
 }
 
-pub fn parse_experiment(path: &Path, text: &str) -> Result<experiment::Experiment> {
-    parse_toml(path, text)
-}
-
-/// Parse a TOML file into `T`; errors name the file, line, column and key.
-pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
-    toml::from_str(text).map_err(|e| {
-        let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
-        let (line, col, key) = locate::refine(text, line, col, e.message());
-        let key = key.map_or(String::new(), |k| format!("`{k}`: "));
-        anyhow::anyhow!("{}:{line}:{col}: {key}{}", path.display(), e.message())
-    })
-}
-
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-    (line, col)
-}
-
-/// Turn a [`experiment::ConfigError`] inside `e` into `file:line: [table] key: message`;
-/// any other error gets the file's name in front, unless it names it already.
+/// Point an error of the run that `path` (holding `text`) set up at its file and line
+/// ([`myolab_pipeline::locate`]); an error from outside the pipeline gets the file's name in
+/// front, unless it names it already.
 pub fn locate_error(path: &Path, text: &str, e: anyhow::Error) -> anyhow::Error {
-    match e.downcast_ref::<experiment::ConfigError>() {
-        Some(c) => {
-            let line =
-                locate::key_line(text, &c.table, &c.key).map_or(String::new(), |l| format!("{l}:"));
-            let table = if c.table.is_empty() {
-                String::new()
-            } else {
-                format!("[{}] ", c.table)
-            };
-            let key = if c.key.is_empty() {
-                String::new()
-            } else {
-                format!("`{}`: ", c.key)
-            };
-            anyhow::anyhow!("{}:{line} {table}{key}{}", path.display(), c.message)
-        }
-        None => {
-            // a run-time error (no equilibrium, a non-finite state, a failed Newton
-            // iteration) still names the file that set the run up
+    let e = match e.downcast::<myolab_pipeline::ConfigError>() {
+        Ok(c) => return myolab_pipeline::locate(path, text, c.into()).into(),
+        Err(e) => e,
+    };
+    match e.downcast::<myolab_pipeline::Error>() {
+        Ok(p) => myolab_pipeline::locate(path, text, p).into(),
+        Err(e) => {
             let shown = path.display().to_string();
             if format!("{e:#}").contains(&shown) {
                 e
@@ -414,7 +346,8 @@ fn simulate_cmd(
         .file("--out", out)
         .maybe_file("--plot", plot_path)
         .check()?;
-    let result = run::run_experiment(&exp, dir).map_err(|e| locate_error(path, &text, e))?;
+    let result =
+        run::run_experiment(&exp, dir).map_err(|e| myolab_pipeline::locate(path, &text, e))?;
     if strict {
         if let Some(st) = &result.sim.stability {
             anyhow::bail!("{}: {st} (refused: --strict)", path.display());

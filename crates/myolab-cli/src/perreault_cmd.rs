@@ -1,10 +1,10 @@
 //! `myolab study perreault`: Perreault, Heckman & Sandercock's Hill-model error study on the
 //! Huxley virtual muscle; tables, figures, report.
 
-use crate::experiment::ConfigError;
 use anyhow::{bail, Result};
 use myolab_core::model::huxley::HuxleyParams;
 use myolab_io::atomic::write_string_atomic;
+use myolab_pipeline::ConfigError;
 use myolab_report::bars::{BarChart, Bars};
 use myolab_report::{Figure, Panel, Series};
 use myolab_study::perreault::{
@@ -57,12 +57,11 @@ pub fn perreault_cmd(
     let run = || -> Result<()> {
         let started = std::time::Instant::now();
         let muscle: HuxleyParams =
-            crate::experiment::overlay(HuxleyParams::default(), cfg.muscle.as_ref()).map_err(
-                |mut e| {
+            myolab_pipeline::experiment::overlay(HuxleyParams::default(), cfg.muscle.as_ref())
+                .map_err(|mut e| {
                     e.table = "muscle".into();
                     anyhow::Error::from(e)
-                },
-            )?;
+                })?;
         myolab_core::model::huxley::Huxley::new(muscle).map_err(|e| ConfigError {
             table: "muscle".into(),
             key: e.field.into(),

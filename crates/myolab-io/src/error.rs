@@ -31,7 +31,7 @@ pub enum IoError {
 }
 
 impl IoError {
-    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+    pub fn io(path: &std::path::Path, source: std::io::Error) -> Self {
         IoError::Io {
             path: path.to_path_buf(),
             cause: source,

@@ -11,8 +11,8 @@
 //!   for the inversion is smoothed the same way, and `dF/dt` comes from the same local fits;
 //! - errors are always computed against the raw measured force.
 
-use crate::experiment::{BuiltModel, ConfigError, ModelCfg};
-use anyhow::{anyhow, bail, Result};
+use crate::error::{ConfigError, Error, Result};
+use crate::experiment::{BuiltModel, ModelCfg};
 use myolab_core::activation::ActivationSignal;
 use myolab_core::model::two_element::Inversion;
 use myolab_core::model::{TwoElement, TwoElementParams};
@@ -272,10 +272,12 @@ impl Plan {
         v
     }
 
-    /// Read every [[trial]] once.
-    pub fn load_trials(&self, dir: &Path) -> Result<BTreeMap<String, TrialData>> {
+    /// Read every [[trial]] once. Returns the trials by name and the readers' warnings
+    /// (`file: warning`, each once).
+    pub fn load_trials(&self, dir: &Path) -> Result<(BTreeMap<String, TrialData>, Vec<String>)> {
         let mut out = BTreeMap::new();
         let mut warned = std::collections::BTreeSet::new();
+        let mut warnings = Vec::new();
         for (i, t) in self.trials.iter().enumerate() {
             if out.contains_key(&t.name) {
                 return Err(ConfigError {
@@ -290,9 +292,13 @@ impl Plan {
                 .as_ref()
                 .or(self.recordings.file.as_ref())
                 .ok_or_else(|| {
-                    anyhow!(
-                        "[[trial]] `{}`: no `file`, and no [recordings] file",
-                        t.name
+                    ConfigError::new(
+                        &format!("trial.{i}"),
+                        "file",
+                        format!(
+                            "[[trial]] `{}`: no `file`, and no [recordings] file",
+                            t.name
+                        ),
                     )
                 })?;
             let path = crate::experiment::resolve(dir, file);
@@ -306,35 +312,31 @@ impl Plan {
             let rec = myolab_io::open::read_recording(&path, &map)?;
             for w in &rec.header.warnings {
                 if warned.insert((path.clone(), w.clone())) {
-                    eprintln!("warning: {}: {w}", path.display());
+                    warnings.push(format!("{}: {w}", path.display()));
                 }
             }
             let (finfo, force) = rec.channel(Role::Force).ok_or_else(|| {
-                anyhow!(
-                    "{}: trial `{}` has no force channel",
-                    path.display(),
-                    t.name
-                )
+                Error::input(&path, format!("trial `{}` has no force channel", t.name))
             })?;
             // a unit is a conversion, not an error: the two-element model works in N
             let to_n = match finfo.unit.as_str() {
                 "N" => 1.0,
                 "mN" => 1e-3,
-                u => bail!(
-                    "{}: trial `{}`: force in `{u}` cannot be converted to N",
-                    path.display(),
-                    t.name
-                ),
+                u => {
+                    return Err(Error::input(
+                        &path,
+                        format!(
+                            "trial `{}`: force in `{u}` cannot be converted to N",
+                            t.name
+                        ),
+                    ))
+                }
             };
             let (_, length) = rec.channel(Role::Length).ok_or_else(|| {
-                anyhow!(
-                    "{}: trial `{}` has no length channel",
-                    path.display(),
-                    t.name
-                )
+                Error::input(&path, format!("trial `{}` has no length channel", t.name))
             })?;
             let s = savitzky_golay(&rec.time_s, length, self.recordings.smoothing_s, 2)
-                .map_err(|e| anyhow!("{}: trial `{}`: {e}", path.display(), t.name))?;
+                .map_err(|e| Error::input(&path, format!("trial `{}`: {e}", t.name)))?;
             out.insert(
                 t.name.clone(),
                 TrialData {
@@ -347,7 +349,7 @@ impl Plan {
                 },
             );
         }
-        Ok(out)
+        Ok((out, warnings))
     }
 
     /// The fitting problem of the [fit] table.
@@ -360,7 +362,7 @@ impl Plan {
         let mut free: Vec<FreeParameter> = Vec::new();
         for (i, p) in fit.parameters.iter().enumerate() {
             let table = format!("fit.parameter.{i}");
-            let err = |key: &str, message: String| -> anyhow::Error {
+            let err = |key: &str, message: String| -> Error {
                 ConfigError {
                     table: table.clone(),
                     key: key.into(),
@@ -522,7 +524,7 @@ pub fn invert(
     max_activation: f64,
 ) -> Result<Inverted> {
     let f = savitzky_golay(&d.time_s, &d.force_n, smoothing_s, 2)
-        .map_err(|e| anyhow!("trial `{}`: {e}", d.name))?;
+        .map_err(|e| Error::trial(&d.name, e))?;
     let mut out = Inverted {
         time_s: d.time_s.clone(),
         activation: Vec::with_capacity(d.time_s.len()),
@@ -561,7 +563,7 @@ pub fn predict(
     let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
     let shifted = shift_activation(act, t0, &times);
     force_at_samples(m, &times, &lengths, &shifted, step_s)
-        .map_err(|e| anyhow!("predicting trial `{}`: {e}", d.name))
+        .map_err(|e| Error::trial(&d.name, format!("prediction: {e}")))
 }
 
 /// The activation on the trial's own clock (which starts at 0 in the simulation): sampled

@@ -1,7 +1,7 @@
 //! Running an experiment: model × integrator dispatch, and the summary.
 
+use crate::error::{ConfigError, Error, Result};
 use crate::experiment::{BuiltModel, Experiment, IntegratorCfg, ModelKind};
-use anyhow::Result;
 use myolab_core::integrate::{DormandPrince, Heun, Integrator, Rk4, Sdirk2, Stats};
 use myolab_core::model::MuscleModel;
 use myolab_core::simulate::{simulate, Protocol, Simulated};
@@ -100,13 +100,8 @@ fn table_of(field: &str) -> &'static str {
 }
 
 /// A core parameter error from `table` of the experiment file ("" for the root).
-fn param_to_config(table: &str, e: ParamError) -> anyhow::Error {
-    crate::experiment::ConfigError {
-        table: table.into(),
-        key: e.field.into(),
-        message: e.to_string(),
-    }
-    .into()
+fn param_to_config(table: &str, e: ParamError) -> Error {
+    ConfigError::param(table, e).into()
 }
 
 /// What the built inputs must satisfy for the model they drive: the two-element model is
@@ -117,7 +112,7 @@ fn check_domain(
     model: &BuiltModel,
     inputs: &crate::experiment::Inputs,
 ) -> Result<()> {
-    use crate::experiment::{ActivationCfg, ConfigError};
+    use crate::experiment::ActivationCfg;
     if let BuiltModel::Two(m) = model {
         let (lo, hi) = (
             inputs.activation.min_until(exp.duration_s),
@@ -162,7 +157,7 @@ fn check_domain(
     Ok(())
 }
 
-/// Parse, build and run an experiment held in `text`; `dir` resolves relative paths.
+/// Build and run an experiment; `dir` resolves its relative paths.
 pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
     // sizes before anything is built (the same checks as the driver's, made early so that
     // no stimulus or perturbation of an impossible run is generated)

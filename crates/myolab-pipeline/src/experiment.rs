@@ -5,6 +5,7 @@
 //! keys that are accepted. Values are checked by the core's constructors; their errors are
 //! mapped back to the table and key they came from ([`ConfigError`]).
 
+use crate::error::{ConfigError, Error, Result};
 use myolab_core::activation::{ActivationDynamics, ActivationSignal, FirstOrder, LowPass};
 use myolab_core::boundary::{Boundary, ServoLever};
 use myolab_core::model::presets;
@@ -16,6 +17,7 @@ use myolab_core::signal::{Excitation, LengthProgram, SpikeTrain};
 use myolab_core::ParamError;
 use myolab_io::csv_source::ColumnMap;
 use myolab_io::recording::Role;
+use myolab_io::IoError;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -250,40 +252,6 @@ fn default_newton_tol() -> f64 {
     1e-10
 }
 
-/// A value refused after parsing, with the table and key it came from. Carried inside
-/// `anyhow::Error`; `main` downcasts it to point at the line of the key.
-#[derive(Debug)]
-pub struct ConfigError {
-    pub table: String,
-    pub key: String,
-    pub message: String,
-}
-
-impl std::fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.message)
-    }
-}
-
-impl std::error::Error for ConfigError {}
-
-impl ConfigError {
-    fn param(table: &str, e: ParamError) -> Self {
-        Self {
-            table: table.into(),
-            key: e.field.into(),
-            message: e.to_string(),
-        }
-    }
-    fn new(table: &str, key: &str, message: impl Into<String>) -> Self {
-        Self {
-            table: table.into(),
-            key: key.into(),
-            message: message.into(),
-        }
-    }
-}
-
 /// `map_err` helper: a core parameter error from table `table`.
 fn cfg(table: &'static str) -> impl Fn(ParamError) -> ConfigError {
     move |e| ConfigError::param(table, e)
@@ -443,7 +411,7 @@ impl Experiment {
 
     /// Build stimulus, activation and boundary. `dir` is the experiment file's directory;
     /// `force_unit_is_newton` converts the lever threshold to the model's unit.
-    pub fn inputs(&self, dir: &Path, force_unit_is_newton: bool) -> anyhow::Result<Inputs> {
+    pub fn inputs(&self, dir: &Path, force_unit_is_newton: bool) -> Result<Inputs> {
         let grid = 1.0 / self.output_rate_hz;
         let mut warnings = Vec::new();
         let spikes = match &self.stimulus {
@@ -488,7 +456,7 @@ impl Experiment {
                     let times = read_stimulus_file(&p, trial.as_deref())?;
                     (
                         SpikeTrain::from_times(times)
-                            .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?,
+                            .map_err(|e| Error::input(&p, e.to_string()))?,
                         *pulse_width_s,
                     )
                 }
@@ -568,8 +536,7 @@ impl Experiment {
             ActivationCfg::Prescribed { path, column } => {
                 let p = resolve(dir, path);
                 let (t, a) = read_channel(&p, Role::Activation, column.as_deref())?;
-                ActivationSignal::prescribed(t, a)
-                    .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+                ActivationSignal::prescribed(t, a).map_err(|e| Error::input(&p, e.to_string()))?
             }
             ActivationCfg::Constant { value } => {
                 if !(value.is_finite() && *value >= 0.0) {
@@ -645,8 +612,7 @@ impl Experiment {
                             ));
                         }
                     }
-                    LengthProgram::sampled(t, l)
-                        .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+                    LengthProgram::sampled(t, l).map_err(|e| Error::input(&p, e.to_string()))?
                 }
                 LengthCfg::Protocol { path, operating_mm } => {
                     let p = resolve(dir, path);
@@ -654,14 +620,12 @@ impl Experiment {
                     let op = match operating_mm {
                         Some(v) => *v,
                         None => rec.channel(Role::Length).and_then(|(_, v)| v.first().copied()).ok_or_else(|| {
-                            anyhow::anyhow!("{}: no length channel to take the operating length from; give `operating_mm`", p.display())
+                            Error::input(&p, "no length channel to take the operating length from; give `operating_mm`")
                         })?,
                     };
                     myolab_io::recording::protocol_length_program(&rec.header.protocol, op)
                         .map_err(cfg("boundary.length"))?
-                        .ok_or_else(|| {
-                            anyhow::anyhow!("{}: the protocol has no `Sine Wave` step", p.display())
-                        })?
+                        .ok_or_else(|| Error::input(&p, "the protocol has no `Sine Wave` step"))?
                 }
             }),
             BoundaryCfg::Isotonic {
@@ -705,27 +669,25 @@ impl Experiment {
 
 /// Time and values of the channel with `role` (or the column named `column`) of a
 /// recording in any format the readers take. Lengths come in mm.
-fn read_channel(
-    path: &Path,
-    role: Role,
-    column: Option<&str>,
-) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
+fn read_channel(path: &Path, role: Role, column: Option<&str>) -> Result<(Vec<f64>, Vec<f64>)> {
     let mut map = ColumnMap::default();
     if let Some(c) = column {
         map.columns.insert(role.as_str().to_string(), c.to_string());
     }
     let rec = myolab_io::open::read_recording(path, &map)?;
     let (_, values) = rec.channel(role).ok_or_else(|| {
-        anyhow::anyhow!(
-            "{}: no {} channel (channels: {})",
-            path.display(),
-            role.as_str(),
-            rec.header
-                .channels
-                .iter()
-                .map(|c| c.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
+        Error::input(
+            path,
+            format!(
+                "no {} channel (channels: {})",
+                role.as_str(),
+                rec.header
+                    .channels
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
         )
     })?;
     Ok((rec.time_s.clone(), values.to_vec()))
@@ -734,15 +696,14 @@ fn read_channel(
 /// Spike times from a spike-time file (one column, or time and `trial` columns) or from a
 /// recording's stimulus channel or protocol. A CSV whose header has more than one column
 /// besides `trial` is taken to be a recording.
-pub fn read_stimulus_file(path: &Path, trial: Option<&str>) -> anyhow::Result<Vec<f64>> {
+pub fn read_stimulus_file(path: &Path, trial: Option<&str>) -> Result<Vec<f64>> {
     use myolab_io::recording::Format;
     let is_recording = match myolab_io::open::detect(path)? {
         Format::AuroraDdf | Format::OpensimStorage => true,
         Format::Csv => {
             // only the header is read here (streamed, with the readers' line limit): a
             // stimulus "file" may be anything, /dev/zero included
-            let file = std::fs::File::open(path)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
             let mut lines =
                 myolab_io::csvline::LineReader::new(std::io::BufReader::new(file), path);
             let mut header = String::new();
@@ -766,29 +727,33 @@ pub fn read_stimulus_file(path: &Path, trial: Option<&str>) -> anyhow::Result<Ve
         };
         let rec = myolab_io::open::read_recording(path, &map)?;
         if rec.stimulus_times_s.is_empty() {
-            anyhow::bail!(
-                "{}: the recording has no stimulus channel or protocol with stimuli",
-                path.display()
-            );
+            return Err(Error::input(
+                path,
+                "the recording has no stimulus channel or protocol with stimuli",
+            ));
         }
         return Ok(rec.stimulus_times_s);
     }
-    let file = std::fs::File::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
     let trials = myolab_io::spikes::read_spike_trials(std::io::BufReader::new(file), path)?;
     match (trial, trials.len()) {
         (None, 1) => Ok(trials.into_values().next().expect("one trial")),
         (Some(t), _) => trials.get(t).cloned().ok_or_else(|| {
-            anyhow::anyhow!(
-                "{}: no trial `{t}` (trials: {})",
-                path.display(),
-                trials.keys().cloned().collect::<Vec<_>>().join(", ")
+            Error::input(
+                path,
+                format!(
+                    "no trial `{t}` (trials: {})",
+                    trials.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
             )
         }),
-        (None, _) => anyhow::bail!(
-            "{}: spikes of {} trials ({}): choose one with `trial`",
-            path.display(),
-            trials.len(),
-            trials.keys().cloned().collect::<Vec<_>>().join(", ")
-        ),
+        (None, _) => Err(Error::input(
+            path,
+            format!(
+                "spikes of {} trials ({}): choose one with `trial`",
+                trials.len(),
+                trials.keys().cloned().collect::<Vec<_>>().join(", ")
+            ),
+        )),
     }
 }

@@ -1,0 +1,521 @@
+//! `fit` and `validate`: the cat-soleus method on recordings (Perreault et al., II.E-F), as
+//! data. The front ends (the CLI's files and figures, Python's dicts) present these values;
+//! they compute nothing of their own.
+
+use crate::error::{ConfigError, Error, Result};
+use crate::plan::{self, ActivationSource, Inverted, Plan, TrialData};
+use myolab_core::activation::ActivationSignal;
+use myolab_core::metrics;
+use myolab_core::model::{TwoElement, TwoElementParams};
+use myolab_fit::hill::HillFitted;
+use myolab_fit::Options;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// One fitted parameter in the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Estimate {
+    pub name: String,
+    pub value: f64,
+    pub std_error: f64,
+    pub initial: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FitReport {
+    pub estimates: Vec<Estimate>,
+    pub correlation: Vec<Vec<f64>>,
+    pub rmse_n: f64,
+    pub iterations: usize,
+    pub converged: bool,
+    pub reason: String,
+    pub residuals: usize,
+    pub windows: Vec<WindowReport>,
+    pub seconds: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct WindowReport {
+    pub window: String,
+    pub rmse_n: f64,
+}
+
+/// The file `myolab fit` writes: a model table any plan or experiment can load, the
+/// length offset, and the fit report.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FittedFile {
+    pub model: FittedModel,
+    pub length_offset_mm: f64,
+    #[serde(default)]
+    pub fit: Option<toml::Value>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FittedModel {
+    pub kind: String,
+    pub parameters: TwoElementParams,
+}
+
+/// A fitted model: the two-element model, the length offset (mm) and the report.
+#[derive(Debug, Clone)]
+pub struct Fitted {
+    pub model: TwoElement,
+    pub length_offset_mm: f64,
+    pub report: FitReport,
+}
+
+/// Read and parse a plan; returns the plan and its text (to locate later errors).
+pub fn load_plan(path: &Path) -> Result<(Plan, String)> {
+    crate::text::load_toml(path)
+}
+
+/// Fit the plan's [fit] table to the loaded trials.
+pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitted> {
+    let fit_cfg = plan
+        .fit
+        .as_ref()
+        .ok_or(Error::Plan("the plan has no [fit] table"))?;
+    let base = plan::two_element(&plan.model)?;
+    let problem = plan.hill_fit(fit_cfg, *base.params(), data)?;
+    let mut opts = Options::default();
+    if let Some(n) = fit_cfg.max_iterations {
+        opts.max_iterations = n;
+    }
+    let started = std::time::Instant::now();
+    let HillFitted {
+        params,
+        length_offset_mm,
+        fit,
+        window_rmse_n,
+    } = problem.run(opts)?;
+    let seconds = started.elapsed().as_secs_f64();
+    let report = FitReport {
+        estimates: problem
+            .free
+            .iter()
+            .enumerate()
+            .map(|(k, f)| Estimate {
+                name: f.name.clone(),
+                value: fit.params[k],
+                std_error: fit.std_errors[k],
+                initial: f.initial,
+            })
+            .collect(),
+        correlation: fit.correlation.clone(),
+        rmse_n: fit.rmse,
+        iterations: fit.iterations,
+        converged: fit.converged,
+        reason: fit.reason.to_string(),
+        residuals: {
+            use myolab_fit::Residuals;
+            problem.n_residuals()
+        },
+        windows: window_rmse_n
+            .into_iter()
+            .map(|(window, rmse_n)| WindowReport { window, rmse_n })
+            .collect(),
+        seconds,
+    };
+    Ok(Fitted {
+        model: TwoElement::new(params)?,
+        length_offset_mm,
+        report,
+    })
+}
+
+/// The text of the file `myolab fit` writes for `fitted` (fitted by the plan at
+/// `plan_path`): loadable by [`load_fitted`].
+pub fn fitted_toml(fitted: &Fitted, plan_path: &Path) -> String {
+    let file = FittedFile {
+        model: FittedModel {
+            kind: "two_element".into(),
+            parameters: *fitted.model.params(),
+        },
+        length_offset_mm: fitted.length_offset_mm,
+        fit: Some(toml::Value::Table(report_table(&fitted.report))),
+    };
+    let mut s = format!(
+        "# Written by `myolab fit {}`. [model] and length_offset_mm can be loaded with\n# `myolab validate PLAN --model THIS_FILE`; [fit] is the report.\n",
+        plan_path.display()
+    );
+    s.push_str(&toml::to_string(&file).expect("a fitted file serialises"));
+    s
+}
+
+/// The report as TOML-friendly data (TOML has no NaN-free guarantee for SEs: NaN is written
+/// as the string "nan").
+fn report_table(r: &FitReport) -> toml::Table {
+    let num = |x: f64| {
+        if x.is_finite() {
+            toml::Value::Float(x)
+        } else {
+            toml::Value::String(format!("{x}"))
+        }
+    };
+    let mut t = toml::Table::new();
+    t.insert("converged".into(), toml::Value::Boolean(r.converged));
+    t.insert("reason".into(), toml::Value::String(r.reason.clone()));
+    t.insert(
+        "iterations".into(),
+        toml::Value::Integer(r.iterations as i64),
+    );
+    t.insert("rmse_n".into(), num(r.rmse_n));
+    t.insert("residuals".into(), toml::Value::Integer(r.residuals as i64));
+    let mut est = toml::map::Map::new();
+    for e in &r.estimates {
+        let mut m = toml::map::Map::new();
+        m.insert("value".into(), num(e.value));
+        m.insert("std_error".into(), num(e.std_error));
+        m.insert("initial".into(), num(e.initial));
+        est.insert(e.name.clone(), toml::Value::Table(m));
+    }
+    t.insert("estimates".into(), toml::Value::Table(est));
+    t.insert(
+        "correlation_order".into(),
+        toml::Value::Array(
+            r.estimates
+                .iter()
+                .map(|e| toml::Value::String(e.name.clone()))
+                .collect(),
+        ),
+    );
+    t.insert(
+        "correlation".into(),
+        toml::Value::Array(
+            r.correlation
+                .iter()
+                .map(|row| toml::Value::Array(row.iter().map(|&x| num(x)).collect()))
+                .collect(),
+        ),
+    );
+    let mut w = toml::map::Map::new();
+    for x in &r.windows {
+        w.insert(x.window.clone(), num(x.rmse_n));
+    }
+    t.insert("window_rmse_n".into(), toml::Value::Table(w));
+    t
+}
+
+/// Read a file written by `myolab fit`: the model and the length offset (mm).
+pub fn load_fitted(path: &Path) -> Result<(TwoElement, f64)> {
+    let (f, _): (FittedFile, _) = crate::text::load_toml(path)?;
+    let fitted = |problem: String| Error::Fitted {
+        path: path.to_path_buf(),
+        problem,
+    };
+    if f.model.kind != "two_element" {
+        return Err(fitted(format!(
+            "model kind `{}`: expected two_element",
+            f.model.kind
+        )));
+    }
+    let m = TwoElement::new(f.model.parameters)
+        .map_err(|e| fitted(format!("[model.parameters] {e}")))?;
+    Ok((m, f.length_offset_mm))
+}
+
+/// The fitted model's force through a whole fit trial, driven by the activation the fit used:
+/// each fit window's activation inside the window, held from the preceding window between
+/// windows (the first window's before it). Returns the force (N) and the activation per
+/// sample.
+pub fn fitted_curve(
+    plan: &Plan,
+    m: &TwoElement,
+    offset: f64,
+    d: &TrialData,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let mut windows: Vec<(f64, f64, f64)> = plan
+        .fit
+        .as_ref()
+        .map(|f| {
+            f.windows
+                .iter()
+                .filter(|w| w.trial == d.name)
+                .map(|w| (w.start_s, w.end_s, w.activation))
+                .collect()
+        })
+        .unwrap_or_default();
+    windows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (t0, t1) = (d.time_s[0], d.time_s[d.time_s.len() - 1]);
+    // the activation at t0: the last window started by then, else the first window's
+    let mut current = windows
+        .iter()
+        .rev()
+        .find(|w| w.0 <= t0)
+        .or(windows.first())
+        .map_or(0.0, |w| w.2);
+    let (mut times, mut values) = (vec![t0], vec![current]);
+    // a step a microsecond wide at each later window start (the signal interpolates linearly)
+    for w in windows.iter().filter(|w| w.0 > t0 && w.0 <= t1) {
+        if w.0 < t1 && w.0 - 1e-6 > *times.last().expect("not empty") {
+            times.extend([w.0 - 1e-6, w.0]);
+            values.extend([current, w.2]);
+        }
+        current = w.2;
+    }
+    if t1 > *times.last().expect("not empty") {
+        times.push(t1);
+        values.push(current);
+    }
+    let act = ActivationSignal::prescribed(times, values)?;
+    let pred = plan::predict(m, offset, d, &act, plan.recordings.step_s)?;
+    Ok((pred, d.time_s.iter().map(|&t| act.value(t)).collect()))
+}
+
+/// A trial's name as a file stem: letters, digits, `-` and `_` kept, anything else `_`.
+pub fn file_stem(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// A trial's name with its condition, when the plan gives one: `F45 (active stretch 6 → 9 mm)`.
+pub fn trial_title(plan: &Plan, trial: &str) -> String {
+    match plan
+        .trials
+        .iter()
+        .find(|t| t.name == trial)
+        .and_then(|t| t.condition.as_deref())
+    {
+        Some(c) => format!("{trial} ({c})"),
+        None => trial.to_string(),
+    }
+}
+
+/// One predicted trial in the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrialScore {
+    pub name: String,
+    pub activation: String,
+    pub percent_rms: f64,
+    pub nrmsd: f64,
+    pub rmse_n: f64,
+    pub samples: usize,
+    pub window_s: [f64; 2],
+    pub inverted_below_floor: usize,
+    pub inverted_clipped: usize,
+    /// The figure's file name in the output folder.
+    pub plot: String,
+}
+
+/// What `validate` reports (`validation.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Validation {
+    pub plan: String,
+    pub model: String,
+    pub length_offset_mm: f64,
+    pub fit: Option<FitReport>,
+    pub trials: Vec<TrialScore>,
+}
+
+/// One [[predict]] table's prediction, sample by sample over its whole trial.
+#[derive(Debug, Clone)]
+pub struct Prediction {
+    pub trial: String,
+    /// Predicted force (N) at each of the trial's samples.
+    pub force_n: Vec<f64>,
+    /// The activation that drove it, at each sample.
+    pub activation: Vec<f64>,
+}
+
+/// Where `validate` takes its model from.
+#[derive(Debug, Clone, Copy)]
+pub enum ModelSource<'a> {
+    /// A file written by `myolab fit`.
+    File(&'a Path),
+    /// The plan's [fit] when it has one, else its [model] as given.
+    Plan,
+}
+
+/// Everything `validate` produced.
+#[derive(Debug, Clone)]
+pub struct ValidationRun {
+    pub validation: Validation,
+    /// The fitted model, when the plan's [fit] made it.
+    pub fitted: Option<Fitted>,
+    /// Per [[predict]] table, in order.
+    pub predictions: Vec<Prediction>,
+    /// The inverted activations, by source trial.
+    pub inverted: BTreeMap<String, Inverted>,
+}
+
+/// Fit or load the model, obtain each [[predict]]'s activation, predict and score it.
+/// `plan_path` names the plan in the report.
+pub fn validate(
+    plan: &Plan,
+    plan_path: &Path,
+    data: &BTreeMap<String, TrialData>,
+    source: ModelSource<'_>,
+) -> Result<ValidationRun> {
+    if plan.predictions.is_empty() {
+        return Err(Error::Plan("the plan has no [[predict]] tables"));
+    }
+    let (m, offset, fitted, model_desc) = match source {
+        ModelSource::File(mf) => {
+            let (m, offset) = load_fitted(mf)?;
+            (m, offset, None, mf.display().to_string())
+        }
+        ModelSource::Plan if plan.fit.is_some() => {
+            let f = fit_plan(plan, data)?;
+            (
+                f.model.clone(),
+                f.length_offset_mm,
+                Some(f),
+                "fitted by the plan's [fit]".to_string(),
+            )
+        }
+        ModelSource::Plan => (
+            plan::two_element(&plan.model)?,
+            plan.recordings.length_offset_mm,
+            None,
+            "the plan's [model]".to_string(),
+        ),
+    };
+    let mut inverted: BTreeMap<String, Inverted> = BTreeMap::new();
+    let mut scores = Vec::new();
+    let mut predictions = Vec::new();
+    for (i, p) in plan.predictions.iter().enumerate() {
+        let table = format!("predict.{i}");
+        plan.trial_cfg(&p.trial, &table)?;
+        let d = &data[&p.trial];
+        let (act, label, floor, clipped) = match &p.activation {
+            ActivationSource::Invert(src) => {
+                plan.trial_ref(src, &table, "activation")?;
+                if !inverted.contains_key(src) {
+                    let inv = plan::invert(
+                        &m,
+                        offset,
+                        &data[src],
+                        plan.recordings.smoothing_s,
+                        plan.recordings.max_activation,
+                    )?;
+                    inverted.insert(src.clone(), inv);
+                }
+                let inv = &inverted[src];
+                (
+                    ActivationSignal::prescribed(inv.time_s.clone(), inv.activation.clone())?,
+                    format!("inverted from {src}"),
+                    inv.below_floor,
+                    inv.clipped,
+                )
+            }
+            ActivationSource::Constant(a) => (
+                ActivationSignal::prescribed(
+                    vec![d.time_s[0], d.time_s[d.time_s.len() - 1]],
+                    vec![*a; 2],
+                )?,
+                format!("constant {a}"),
+                0,
+                0,
+            ),
+        };
+        let pred = plan::predict(&m, offset, d, &act, plan.recordings.step_s)?;
+        let (lo, hi) = (
+            p.start_s.unwrap_or(f64::NEG_INFINITY),
+            p.end_s.unwrap_or(f64::INFINITY),
+        );
+        let idx: Vec<usize> = (0..d.time_s.len())
+            .filter(|&k| d.time_s[k] >= lo && d.time_s[k] <= hi)
+            .collect();
+        if idx.len() < 2 {
+            return Err(ConfigError::new(
+                &table,
+                if p.start_s.is_some() { "start_s" } else { "end_s" },
+                format!(
+                    "[[predict]] `{}`: fewer than 2 samples in its scoring window (the recording spans {} to {} s)",
+                    p.trial,
+                    d.time_s[0],
+                    d.time_s[d.time_s.len() - 1]
+                ),
+            )
+            .into());
+        }
+        let meas: Vec<f64> = idx.iter().map(|&k| d.force_n[k]).collect();
+        let model: Vec<f64> = idx.iter().map(|&k| pred[k]).collect();
+        let s = metrics::score(&meas, &model).map_err(|e| Error::trial(&p.trial, e))?;
+        scores.push(TrialScore {
+            name: p.trial.clone(),
+            activation: label,
+            percent_rms: s.percent_rms,
+            nrmsd: s.nrmsd_percent,
+            rmse_n: s.rmse,
+            samples: idx.len(),
+            window_s: [d.time_s[idx[0]], d.time_s[idx[idx.len() - 1]]],
+            inverted_below_floor: floor,
+            inverted_clipped: clipped,
+            plot: format!("{}.svg", file_stem(&p.trial)),
+        });
+        predictions.push(Prediction {
+            trial: p.trial.clone(),
+            activation: d.time_s.iter().map(|&t| act.value(t)).collect(),
+            force_n: pred,
+        });
+    }
+    Ok(ValidationRun {
+        validation: Validation {
+            plan: plan_path.display().to_string(),
+            model: model_desc,
+            length_offset_mm: offset,
+            fit: fitted.as_ref().map(|f| f.report.clone()),
+            trials: scores,
+        },
+        fitted,
+        predictions,
+        inverted,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fitted_file_round_trips_and_names_every_parameter() {
+        let fitted = Fitted {
+            model: TwoElement::new(myolab_core::model::presets::cat_soleus()).unwrap(),
+            length_offset_mm: 64.0,
+            report: FitReport {
+                estimates: vec![Estimate {
+                    name: myolab_fit::hill::LENGTH_OFFSET.into(),
+                    value: 64.0,
+                    std_error: f64::NAN,
+                    initial: 65.0,
+                }],
+                correlation: vec![vec![1.0]],
+                rmse_n: 0.1,
+                iterations: 3,
+                converged: true,
+                reason: "ftol".into(),
+                residuals: 10,
+                windows: vec![],
+                seconds: 0.0,
+            },
+        };
+        let text = fitted_toml(&fitted, Path::new("plan.toml"));
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("f.toml");
+        std::fs::write(&p, &text).unwrap();
+        let (m2, off) = load_fitted(&p).unwrap();
+        assert_eq!(m2.params(), fitted.model.params());
+        assert_eq!(off, 64.0);
+        let table: toml::Table = toml::from_str(&text).unwrap();
+        let params = table["model"]["parameters"].as_table().unwrap();
+        let mut keys: Vec<_> = params.keys().cloned().collect();
+        keys.sort();
+        let mut names: Vec<_> = TwoElementParams::NAMES
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        names.sort();
+        assert_eq!(keys, names, "TwoElementParams::NAMES must list every field");
+    }
+}
