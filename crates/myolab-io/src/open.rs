@@ -4,6 +4,7 @@
 use crate::atomic::write_atomic;
 use crate::csv_source::{ColumnMap, CsvSource};
 use crate::ddf::DdfSource;
+use crate::recording::ChannelInfo;
 use crate::recording::{
     protocol_stimulus_times, EdgeDetector, Format, Header, Recording, Role, RowSource,
 };
@@ -245,12 +246,9 @@ pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
         });
     }
     let duration = last - first;
-    let mut rate = header.sample_rate_hz;
+    let rate = sample_rate_hz(header.sample_rate_hz, first, last, samples);
     if samples > 1 {
         let mean_dt = duration / (samples - 1) as f64;
-        if rate.is_none() {
-            rate = Some(1.0 / mean_dt);
-        }
         if dt_max - dt_min > 1e-6 * mean_dt.max(1e-12) + 1e-12 {
             warnings.push(format!(
                 "sampling is not uniform: intervals from {dt_min:e} s to {dt_max:e} s"
@@ -314,6 +312,12 @@ pub fn inspect(mut source: Box<dyn RowSource>) -> Result<Inspection, IoError> {
     })
 }
 
+/// A recording's sample rate (Hz): the one its header states, else the mean over its
+/// `samples` from `first_s` to `last_s` (`None` for a single sample).
+pub fn sample_rate_hz(stated: Option<f64>, first_s: f64, last_s: f64, samples: u64) -> Option<f64> {
+    stated.or_else(|| (samples > 1).then(|| 1.0 / ((last_s - first_s) / (samples - 1) as f64)))
+}
+
 /// What `myolab import` wrote.
 #[derive(Debug, Serialize)]
 pub struct Imported {
@@ -349,6 +353,39 @@ impl OutFormat {
     }
 }
 
+/// The columns `import` writes for `channels`: `time_s`, then each channel by its canonical
+/// name (role and unit, `force_mN`); a second channel of the same role and unit numbers its
+/// base (`force2_mN`).
+pub fn import_column_names(channels: &[ChannelInfo]) -> Vec<String> {
+    let mut columns = vec!["time_s".to_string()];
+    for c in channels {
+        let first = c.canonical_name();
+        let mut name = first.clone();
+        let mut k = 1;
+        while columns.contains(&name) {
+            k += 1;
+            let (base, unit) = crate::units::split_name_unit(&first);
+            let sep = if base.ends_with(|ch: char| ch.is_ascii_digit()) {
+                "_"
+            } else {
+                ""
+            };
+            name = match unit {
+                Some(u) => format!("{base}{sep}{k}_{}", u.replace("mm/s", "mm_per_s")),
+                None => format!("{base}{sep}{k}"),
+            };
+        }
+        columns.push(name);
+    }
+    columns
+}
+
+/// Whether `import` leaves a channel out unless asked for all: an input with no role and no
+/// unit (lever files list every input) is left out when it is also all zero.
+pub fn maybe_unused(channel: &ChannelInfo) -> bool {
+    channel.role == Role::Other && channel.unit == "?"
+}
+
 /// Convert a recording to the toolkit's recording CSV (or a storage file), streaming.
 /// Columns: `time_s`, then each channel by role and unit. A multi-trial CSV needs a trial.
 /// Storage files declare their row count first, so for `.sto` the input is read twice.
@@ -364,7 +401,7 @@ pub fn import(
     // unused inputs (no unit, all zero: lever files list every input) are left out unless
     // asked for; finding them takes a first pass over the data
     let candidates: Vec<usize> = (0..header.channels.len())
-        .filter(|&i| header.channels[i].role == Role::Other && header.channels[i].unit == "?")
+        .filter(|&i| maybe_unused(&header.channels[i]))
         .collect();
     let mut keep: Vec<bool> = vec![true; header.channels.len()];
     let mut left_out = Vec::new();
@@ -406,27 +443,7 @@ pub fn import(
             ),
         });
     }
-    let mut columns = vec!["time_s".to_string()];
-    for c in &header.channels {
-        // a second channel of the same role and unit: number its base (`force2_mN`)
-        let first = c.canonical_name();
-        let mut name = first.clone();
-        let mut k = 1;
-        while columns.contains(&name) {
-            k += 1;
-            let (base, unit) = crate::units::split_name_unit(&first);
-            let sep = if base.ends_with(|ch: char| ch.is_ascii_digit()) {
-                "_"
-            } else {
-                ""
-            };
-            name = match unit {
-                Some(u) => format!("{base}{sep}{k}_{}", u.replace("mm/s", "mm_per_s")),
-                None => format!("{base}{sep}{k}"),
-            };
-        }
-        columns.push(name);
-    }
+    let columns = import_column_names(&header.channels);
     let rows = if out_format == OutFormat::Sto {
         let mut probe = open(input, map)?;
         let mut row = Vec::new();

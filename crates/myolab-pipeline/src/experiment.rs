@@ -757,3 +757,108 @@ pub fn read_stimulus_file(path: &Path, trial: Option<&str>) -> Result<Vec<f64>> 
         )),
     }
 }
+
+/// Set `value` at the dotted key `key` of `table` (`model.parameters.f_max_n`), creating the
+/// tables on the way: how a sweep overrides one experiment.
+pub fn set_dotted(
+    table: &mut toml::Table,
+    key: &str,
+    value: toml::Value,
+) -> Result<(), ConfigError> {
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(ConfigError::new(
+            "",
+            key,
+            format!("override `{key}`: not a dotted key"),
+        ));
+    }
+    let (last, path) = parts.split_last().expect("split gives one part at least");
+    let mut t = table;
+    for (i, p) in path.iter().enumerate() {
+        let entry = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry.as_table_mut().ok_or_else(|| {
+            ConfigError::new(
+                &path[..i].join("."),
+                p,
+                format!(
+                    "override `{key}`: `{}` is not a table",
+                    path[..=i].join(".")
+                ),
+            )
+        })?;
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
+}
+
+/// An experiment from its table (parsed from TOML, or from a Python dict) with dotted-key
+/// overrides applied in order.
+pub fn experiment_from_table(
+    mut table: toml::Table,
+    overrides: &[(String, toml::Value)],
+) -> Result<Experiment> {
+    for (k, v) in overrides {
+        set_dotted(&mut table, k, v.clone())?;
+    }
+    Experiment::deserialize(toml::Value::Table(table))
+        .map_err(|e| ConfigError::new("", "", e.message().to_string()).into())
+}
+
+/// An experiment from the TOML `text` of the file `path` (which names it in errors), with
+/// overrides; without overrides the errors carry their line and column.
+pub fn experiment_from_text(
+    path: &Path,
+    text: &str,
+    overrides: &[(String, toml::Value)],
+) -> Result<Experiment> {
+    if overrides.is_empty() {
+        return crate::text::parse_toml(path, text);
+    }
+    let table: toml::Table = crate::text::parse_toml(path, text)?;
+    experiment_from_table(table, overrides)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(text: &str) -> toml::Table {
+        toml::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn dotted_overrides_set_nested_keys_and_create_tables() {
+        let mut t = table("duration_s = 1.0\n[model]\nkind = \"two_element\"\n");
+        set_dotted(&mut t, "model.parameters.f_max_n", toml::Value::Float(30.0)).unwrap();
+        set_dotted(&mut t, "duration_s", toml::Value::Float(2.0)).unwrap();
+        assert_eq!(t["model"]["parameters"]["f_max_n"].as_float(), Some(30.0));
+        assert_eq!(t["model"]["kind"].as_str(), Some("two_element"));
+        assert_eq!(t["duration_s"].as_float(), Some(2.0));
+    }
+
+    #[test]
+    fn an_override_through_a_value_is_refused_naming_it() {
+        let mut t = table("duration_s = 1.0\n");
+        let e = set_dotted(&mut t, "duration_s.x", toml::Value::Float(1.0)).unwrap_err();
+        assert_eq!(e.key, "duration_s");
+        assert!(e.message.contains("`duration_s` is not a table"), "{e}");
+        let e = set_dotted(&mut t, "a..b", toml::Value::Float(1.0)).unwrap_err();
+        assert!(e.message.contains("not a dotted key"), "{e}");
+    }
+
+    #[test]
+    fn overridden_experiments_equal_edited_files() {
+        let text = "duration_s = 0.2\n[model]\nkind = \"two_element\"\n[activation]\nkind = \"constant\"\nvalue = 0.5\n[boundary]\nkind = \"isometric\"\nlength_mm = 65.0\n";
+        let over = [("activation.value".to_string(), toml::Value::Float(0.8))];
+        let a = experiment_from_text(Path::new("e.toml"), text, &over).unwrap();
+        let edited = text.replace("value = 0.5", "value = 0.8");
+        let b = experiment_from_text(Path::new("e.toml"), &edited, &[]).unwrap();
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        let bad = [("boundary.lenght_mm".to_string(), toml::Value::Float(1.0))];
+        let e = experiment_from_text(Path::new("e.toml"), text, &bad).unwrap_err();
+        assert!(e.to_string().contains("unknown field `lenght_mm`"), "{e}");
+    }
+}

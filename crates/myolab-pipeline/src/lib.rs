@@ -9,10 +9,12 @@
 //! Layering: `myolab-core` (mathematics) → `myolab-io` (readers) → `myolab-fit` (fitting) →
 //! this crate; it prints nothing and writes no files.
 
+pub mod catalogue;
 pub mod error;
 pub mod experiment;
 mod locate;
 pub mod plan;
+pub mod recording;
 pub mod run;
 pub mod text;
 pub mod validate;

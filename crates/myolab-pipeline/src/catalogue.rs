@@ -1,0 +1,137 @@
+//! The catalogue of models (`myolab models`): every model kind, its parameters with units,
+//! defaults, meanings and sources.
+
+use myolab_core::model::{FourElement, ParamInfo, TwoElement};
+use serde::Serialize;
+
+/// One model kind.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelDoc {
+    pub kind: &'static str,
+    pub summary: &'static str,
+    pub source: &'static str,
+    pub state: &'static str,
+    pub presets: Vec<String>,
+    pub parameters: Vec<ParamDoc>,
+}
+
+/// One parameter of a model.
+#[derive(Debug, Clone, Serialize)]
+pub struct ParamDoc {
+    pub name: String,
+    pub unit: &'static str,
+    pub default: f64,
+    pub meaning: String,
+    pub source: String,
+}
+
+impl From<ParamInfo> for ParamDoc {
+    fn from(p: ParamInfo) -> Self {
+        Self {
+            name: p.name.into(),
+            unit: p.unit,
+            default: p.default,
+            meaning: p.meaning.into(),
+            source: p.source.into(),
+        }
+    }
+}
+
+/// An OpenSim muscle's properties with OpenSim 4.6's defaults, from its parameter struct
+/// (whose field names are OpenSim's property names; a curve object's as `Curve.property`;
+/// optional properties left unset are omitted).
+fn opensim_params(defaults: serde_json::Value) -> Vec<ParamDoc> {
+    fn unit(name: &str) -> &'static str {
+        match name {
+            "max_isometric_force" => "N",
+            "optimal_fiber_length" | "tendon_slack_length" => "m",
+            "pennation_angle_at_optimal" | "maximum_pennation_angle" => "rad",
+            "activation_time_constant" | "deactivation_time_constant" => "s",
+            "max_contraction_velocity" => "l_opt/s",
+            _ => "-",
+        }
+    }
+    let mut out = Vec::new();
+    let mut add = |name: String, leaf: &str, v: &serde_json::Value| {
+        if let Some(x) = v.as_f64() {
+            out.push(ParamDoc {
+                unit: unit(leaf),
+                default: x,
+                meaning: "OpenSim property of the same name (docs/models.md §9)".into(),
+                source: "OpenSim 4.6 default".into(),
+                name,
+            });
+        }
+    };
+    if let serde_json::Value::Object(m) = defaults {
+        for (k, v) in &m {
+            match v {
+                serde_json::Value::Object(inner) => {
+                    for (k2, v2) in inner {
+                        add(format!("{k}.{k2}"), k2, v2);
+                    }
+                }
+                _ => add(k.clone(), k, v),
+            }
+        }
+    }
+    out
+}
+
+/// Every model myolab simulates, in the order `myolab models` lists them.
+pub fn models() -> Vec<ModelDoc> {
+    let insects: Vec<String> = myolab_core::model::presets::BLUEMEL_TABLE1
+        .iter()
+        .map(|m| format!("stick_insect_{}", m.0))
+        .collect();
+    vec![
+        ModelDoc {
+            kind: "two_element",
+            summary: "contractile element (Otten force-length × Hill force-velocity) in series with a piecewise-exponential tendon; forces in N",
+            source: "Perreault, Heckman & Sandercock, eq. 1; curves: Otten 1987, Hill 1938, Thelen 2003 (tendon form)",
+            state: "fibre_length_mm",
+            presets: vec!["cat_soleus".into()],
+            parameters: TwoElement::parameter_info().into_iter().map(Into::into).collect(),
+        },
+        ModelDoc {
+            kind: "four_element",
+            summary: "CE ∥ PE ∥ asymmetric damper, in series with a quadratic SE; D-line mass (stiff under the default [model] mass_reading = \"physical\"; \"normalized_force\" is the reading the paper's 1 ms improved Euler can run, docs/models.md §5.2); forces in mN",
+            source: "Blümel et al. 2012, eqs. 5-14 and Fig. 1",
+            state: "ce_length_mm, ce_velocity_mm_per_s",
+            presets: insects.clone(),
+            parameters: FourElement::parameter_info().into_iter().map(Into::into).collect(),
+        },
+        ModelDoc {
+            kind: "four_element_massless",
+            summary: "four_element without the D-line mass: force balance solved for the CE velocity in closed form",
+            source: "massless limit of Blümel et al. 2012",
+            state: "ce_length_mm",
+            presets: insects,
+            parameters: FourElement::parameter_info().into_iter().map(Into::into).collect(),
+        },
+        ModelDoc {
+            kind: "Thelen2003Muscle",
+            summary: "OpenSim's Thelen 2003 muscle, elastic tendon, fixed-width pennation; SI units; `myolab osim` simulates it from an .osim file",
+            source: "Thelen 2003, J Biomech Eng 125:70; OpenSim 4.6 (equal to its outputs, tests/opensim_thelen_parity.rs)",
+            state: "activation, fiber_length_m",
+            presets: vec![],
+            parameters: opensim_params(serde_json::to_value(myolab_core::model::thelen::ThelenParams::default()).unwrap_or_default()),
+        },
+        ModelDoc {
+            kind: "Millard2012EquilibriumMuscle",
+            summary: "OpenSim's Millard 2012 muscle: quintic-Bézier curves, fibre damping, elastic tendon, fixed-width pennation; SI units",
+            source: "Millard et al. 2013, J Biomech Eng 135:021005; OpenSim 4.6 (tests/opensim_millard_parity.rs)",
+            state: "activation, fiber_length_m",
+            presets: vec![],
+            parameters: opensim_params(serde_json::to_value(myolab_core::model::millard::MillardParams::default()).unwrap_or_default()),
+        },
+        ModelDoc {
+            kind: "DeGrooteFregly2016Muscle",
+            summary: "OpenSim's De Groote 2016 muscle, explicit tendon-force state, fixed-width pennation; SI units",
+            source: "De Groote et al. 2016, Ann Biomed Eng 44:2922; OpenSim 4.6 (tests/opensim_degroote_parity.rs)",
+            state: "activation, normalized_tendon_force",
+            presets: vec![],
+            parameters: opensim_params(serde_json::to_value(myolab_core::model::degroote::DeGrooteParams::default()).unwrap_or_default()),
+        },
+    ]
+}

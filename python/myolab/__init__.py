@@ -1,0 +1,244 @@
+"""myolab: build, simulate, fit and validate muscle models against recordings.
+
+The same pipeline as the ``myolab`` command-line tool (the Rust crate ``myolab-pipeline``),
+called in-process: every function mirrors a command and returns Python objects (dicts,
+numpy arrays), never file paths to parse.
+
+Quick start::
+
+    import myolab
+    trace = myolab.simulate("examples/cat-soleus-perturbation.toml")
+    trace["force_N"].max()
+    rec = myolab.read_recording("examples/data/herzog-leonard-2002/figure6-7a.csv", trial="43")
+    result = myolab.validate("examples/herzog-leonard-2002.toml")
+
+Errors in the input raise :class:`InputError` (a ``ValueError``) with the message the CLI
+prints: it names the file, line, table, key or trial.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from typing import Any, Dict, Iterator, List, Optional, Union
+
+import numpy as np
+
+from . import _myolab
+from ._myolab import InputError
+
+__all__ = [
+    "InputError",
+    "Trace",
+    "Recording",
+    "simulate",
+    "read_recording",
+    "inspect",
+    "models",
+    "fit",
+    "validate",
+    "sweep",
+    "__version__",
+]
+
+__version__: str = _myolab.__version__
+
+PathLike = Union[str, "os.PathLike[str]"]
+Experiment = Union[PathLike, Mapping]
+
+
+class _Columns(Mapping):
+    """A mapping from column names (``"time_s"``, ``"force_mN"``, …) to float64 arrays."""
+
+    def __init__(self, names: List[str], arrays: List[np.ndarray]):
+        self._names = list(names)
+        self._arrays = dict(zip(self._names, arrays))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._arrays[name]
+        except KeyError:
+            raise KeyError(f"no column {name!r} (columns: {', '.join(self._names)})") from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    @property
+    def columns(self) -> List[str]:
+        """The column names, in the CSV's order."""
+        return list(self._names)
+
+
+class Trace(_Columns):
+    """A simulated trace: the columns of ``myolab simulate``'s CSV as numpy arrays.
+
+    ``metadata`` is the run's summary (the object ``simulate --json`` prints: model,
+    integrator, peak force, integrator statistics, warnings, …); ``stimulus_times_s`` the
+    stimuli that drove it.
+    """
+
+    def __init__(self, names, arrays, metadata: Dict[str, Any], stimulus_times_s=()):
+        super().__init__(names, arrays)
+        self.metadata: Dict[str, Any] = metadata
+        self.stimulus_times_s = np.asarray(stimulus_times_s, dtype=np.float64)
+
+    def to_csv(self, path: PathLike) -> None:
+        """Write the trace as the CLI's trace CSV (whole or not at all)."""
+        _myolab.write_trace_csv(os.fspath(path), self._names, [self[n] for n in self._names])
+
+    def __repr__(self) -> str:
+        return f"Trace({self.metadata.get('name', '?')!r}, {len(self[self._names[0]])} samples, columns={self._names})"
+
+
+class Recording(_Columns):
+    """A recording's columns in physical units, named as ``myolab import`` names them
+    (``time_s``, ``length_mm``, ``force_mN``, ``stimulus``, …)."""
+
+    def __init__(self, names, arrays, header: Dict[str, Any]):
+        super().__init__(names, arrays)
+        self.format: str = header["format"]
+        self.stimulus_times_s = np.asarray(header["stimulus_times_s"], dtype=np.float64)
+        self.sample_rate_hz: Optional[float] = header["sample_rate_hz"]
+        self.protocol: List[Dict[str, Any]] = header["protocol"]
+        self.metadata: Dict[str, str] = header["metadata"]
+        self.warnings: List[str] = header["warnings"]
+
+    def __repr__(self) -> str:
+        return f"Recording({self.format}, {len(self['time_s'])} samples, columns={self._names})"
+
+
+def _experiment_source(experiment: Experiment):
+    """(source text, label, base folder, is_json) of a path or a dict."""
+    if isinstance(experiment, Mapping):
+        return json.dumps(experiment), "<experiment dict>", os.getcwd(), True
+    path = os.fspath(experiment)
+    base = os.path.dirname(path) or "."
+    return _myolab.read_text(path), path, base, False
+
+
+def simulate(experiment: Experiment, overrides: Optional[Mapping[str, Any]] = None) -> Trace:
+    """Run one experiment, as ``myolab simulate``.
+
+    ``experiment`` is a path to an experiment TOML file or a dict of the same schema
+    (relative paths in a dict are resolved from the working folder). ``overrides`` sets
+    dotted keys before the model is built: ``{"model.parameters.f_max_n": 30.0}``.
+    """
+    src, label, base, is_json = _experiment_source(experiment)
+    over = json.dumps(dict(overrides)) if overrides else None
+    names, arrays, summary, spikes = _myolab.simulate(src, label, base, is_json, over)
+    return Trace(names, arrays, json.loads(summary), spikes)
+
+
+def _options(trial=None, columns=None, units=None, gear_ratio=None, invert_position=False) -> str:
+    opts: Dict[str, Any] = {
+        "columns": dict(columns or {}),
+        "units": dict(units or {}),
+        "invert_position": bool(invert_position),
+    }
+    if trial is not None:
+        opts["trial"] = str(trial)
+    if gear_ratio is not None:
+        opts["gear_ratio"] = float(gear_ratio)
+    return json.dumps(opts)
+
+
+def read_recording(
+    path: PathLike,
+    *,
+    trial: Optional[Union[str, int]] = None,
+    columns: Optional[Mapping[str, str]] = None,
+    units: Optional[Mapping[str, str]] = None,
+    gear_ratio: Optional[float] = None,
+    invert_position: bool = False,
+    all_channels: bool = False,
+) -> Recording:
+    """Read a recording (CSV with units in the header, Aurora ``.ddf``, OpenSim ``.sto``), as
+    ``myolab import`` reads it: the same options (``--trial``, ``--column role=header`` as
+    ``columns={"force": "F43"}``, ``--unit``, ``--gear-ratio``, ``--invert-position``,
+    ``--all-channels``) and the same columns."""
+    names, arrays, header = _myolab.read_recording(
+        os.fspath(path),
+        _options(trial, columns, units, gear_ratio, invert_position),
+        all_channels,
+    )
+    return Recording(names, arrays, json.loads(header))
+
+
+def inspect(
+    path: PathLike,
+    *,
+    trial: Optional[Union[str, int]] = None,
+    columns: Optional[Mapping[str, str]] = None,
+    units: Optional[Mapping[str, str]] = None,
+    gear_ratio: Optional[float] = None,
+    invert_position: bool = False,
+) -> Dict[str, Any]:
+    """Describe a recording: the dict ``myolab inspect --json`` prints."""
+    return json.loads(
+        _myolab.inspect(os.fspath(path), _options(trial, columns, units, gear_ratio, invert_position))
+    )
+
+
+def models() -> List[Dict[str, Any]]:
+    """Every model, its parameters, units, defaults and sources (``myolab models --json``)."""
+    return json.loads(_myolab.models())
+
+
+def _warn(warnings: List[str]) -> None:
+    import warnings as _w
+
+    for w in warnings:
+        _w.warn(w, stacklevel=3)
+
+
+def fit(plan: PathLike) -> Dict[str, Any]:
+    """Fit a plan's ``[fit]`` table, as ``myolab fit``.
+
+    Returns ``{"report": …, "model": {"kind", "parameters"}, "length_offset_mm": …,
+    "toml": …}``: the report is the object ``fit --json`` prints; ``toml`` is the text of the
+    file ``fit --out`` writes (loadable by :func:`validate` ``model=``).
+    """
+    report, model, text, warnings = _myolab.fit(os.fspath(plan))
+    _warn(warnings)
+    fitted = json.loads(model)
+    return {
+        "report": json.loads(report),
+        "model": fitted["model"],
+        "length_offset_mm": fitted["length_offset_mm"],
+        "toml": text,
+    }
+
+
+def validate(plan: PathLike, model: Optional[PathLike] = None) -> Dict[str, Any]:
+    """Fit (or load) the model, obtain activation, predict each ``[[predict]]`` trial and
+    score it, as ``myolab validate``.
+
+    ``model`` is a file written by ``myolab fit`` (or :func:`fit`'s ``toml`` saved to a
+    file). Returns the object ``validate --json`` prints (``trials`` with percent RMS,
+    NRMSD, RMSE, …) plus ``predictions``: per trial, ``time_s``, ``measured_force_N``,
+    ``predicted_force_N`` and ``activation`` arrays; and ``fitted_toml`` when the plan's
+    ``[fit]`` made the model.
+    """
+    v, traces, fitted, warnings = _myolab.validate_plan(
+        os.fspath(plan), None if model is None else os.fspath(model)
+    )
+    _warn(warnings)
+    out = json.loads(v)
+    out["predictions"] = {
+        trial: {
+            "time_s": t,
+            "measured_force_N": f,
+            "predicted_force_N": p,
+            "activation": a,
+        }
+        for trial, t, f, p, a in traces
+    }
+    out["fitted_toml"] = fitted
+    return out
+
+
+from ._sweep import sweep  # noqa: E402

@@ -1,0 +1,57 @@
+"""Type stubs of the native module (Rust, pyo3). Prefer the wrappers in ``myolab``."""
+
+from typing import List, Optional, Tuple
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class InputError(ValueError):
+    """Bad input or a run that cannot be carried out; the message names the file, line,
+    table, key or trial, as the CLI's."""
+
+def simulate(
+    source: str, label: str, base_dir: str, is_json: bool, overrides_json: Optional[str] = None
+) -> Tuple[List[str], List[npt.NDArray[np.float64]], str, List[float]]:
+    """Run an experiment from TOML text or dict JSON: (column names, arrays, summary JSON,
+    stimulus times)."""
+
+def read_text(path: str) -> str:
+    """A configuration file's text, read as the CLI reads it."""
+
+def write_trace_csv(path: str, names: List[str], columns: List[npt.NDArray[np.float64]]) -> None:
+    """Write a trace as the CLI's trace CSV."""
+
+def read_recording(
+    path: str, options_json: str, all_channels: bool
+) -> Tuple[List[str], List[npt.NDArray[np.float64]], str]:
+    """(column names, arrays, header JSON) of a recording, as `import` reads it."""
+
+def inspect(path: str, options_json: str) -> str:
+    """`inspect --json` as JSON text."""
+
+def models() -> str:
+    """`models --json` as JSON text."""
+
+def fit(plan_path: str) -> Tuple[str, str, str, List[str]]:
+    """(report JSON, model JSON, fitted-file TOML, warnings)."""
+
+def validate_plan(
+    plan_path: str, model_path: Optional[str] = None
+) -> Tuple[
+    str,
+    List[
+        Tuple[
+            str,
+            npt.NDArray[np.float64],
+            npt.NDArray[np.float64],
+            npt.NDArray[np.float64],
+            npt.NDArray[np.float64],
+        ]
+    ],
+    Optional[str],
+    List[str],
+]:
+    """(validation JSON, per trial (name, time, measured, predicted, activation), fitted TOML
+    or None, warnings)."""

@@ -1,0 +1,262 @@
+//! `myolab._myolab`: the native half of the Python package. Every function here reads its
+//! arguments, calls `myolab-pipeline` (the code the CLI runs), and hands back plain values:
+//! numpy arrays, and JSON text of the very structs the CLI prints with `--json`, so the
+//! two front ends agree to the last bit. The Python half (`myolab/__init__.py`) wraps them.
+//!
+//! Long calls release the GIL (`Python::allow_threads`).
+
+use myolab_core::trace::Trace;
+use myolab_io::csv_source::ColumnMap;
+use myolab_pipeline::experiment::{experiment_from_table, experiment_from_text};
+use myolab_pipeline::validate::{self, ModelSource};
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use std::path::{Path, PathBuf};
+
+create_exception!(
+    // `myolab.InputError`: the module that names it, so that it pickles (Ray sends it back)
+    myolab,
+    InputError,
+    PyValueError,
+    "Bad input or a run that cannot be carried out; the message names the file, line, table, key or trial."
+);
+
+fn input_error(e: impl std::fmt::Display) -> PyErr {
+    InputError::new_err(e.to_string())
+}
+
+fn to_json<T: serde::Serialize>(v: &T) -> PyResult<String> {
+    serde_json::to_string(v).map_err(input_error)
+}
+
+/// Overrides as `[(dotted key, value)]` from the JSON of a Python dict.
+fn overrides(json: Option<&str>) -> PyResult<Vec<(String, toml::Value)>> {
+    let Some(json) = json else { return Ok(vec![]) };
+    let map: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(json).map_err(|e| input_error(format!("overrides: {e}")))?;
+    map.into_iter()
+        .map(|(k, v)| {
+            let v = toml::Value::try_from(&v)
+                .map_err(|e| input_error(format!("override `{k}`: {e}")))?;
+            Ok((k, v))
+        })
+        .collect()
+}
+
+fn arrays<'py>(py: Python<'py>, cols: &[Vec<f64>]) -> Vec<Bound<'py, PyArray1<f64>>> {
+    cols.iter().map(|c| PyArray1::from_slice(py, c)).collect()
+}
+
+type SimulateOut<'py> = (
+    Vec<String>,
+    Vec<Bound<'py, PyArray1<f64>>>,
+    String,
+    Vec<f64>,
+);
+
+/// Run an experiment. `source` is TOML text (`is_json = False`, named `label` in errors) or
+/// the JSON of a dict of the same schema; `base_dir` resolves its relative paths; overrides
+/// (JSON `{"model.parameters.f_max_n": 30}`) are applied before it is built. Returns the
+/// trace's column names and arrays, the summary (JSON, as `simulate --json`) and the
+/// stimulus times.
+#[pyfunction]
+#[pyo3(signature = (source, label, base_dir, is_json, overrides_json=None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    source: &str,
+    label: &str,
+    base_dir: PathBuf,
+    is_json: bool,
+    overrides_json: Option<&str>,
+) -> PyResult<SimulateOut<'py>> {
+    let over = overrides(overrides_json)?;
+    let label = PathBuf::from(label);
+    let out = py.allow_threads(|| -> myolab_pipeline::Result<_> {
+        let exp = if is_json {
+            let table: toml::Table = serde_json::from_str(source).map_err(|e| {
+                myolab_pipeline::ConfigError::new("", "", format!("experiment: {e}"))
+            })?;
+            experiment_from_table(table, &over)?
+        } else {
+            experiment_from_text(&label, source, &over)?
+        };
+        myolab_pipeline::run_experiment(&exp, &base_dir)
+    });
+    // a dict has no lines: its errors name the table and key only
+    let text = if is_json { "" } else { source };
+    let out = out.map_err(|e| input_error(myolab_pipeline::locate(&label, text, e)))?;
+    let names = out.sim.trace.names().to_vec();
+    Ok((
+        names,
+        arrays(py, out.sim.trace.columns()),
+        to_json(&out.summary)?,
+        out.spikes,
+    ))
+}
+
+/// A configuration file's text, read as the CLI reads it (size limit, UTF-8, BOM dropped).
+#[pyfunction]
+fn read_text(path: PathBuf) -> PyResult<String> {
+    myolab_pipeline::read_text(&path).map_err(input_error)
+}
+
+/// Write a trace as the CLI's trace CSV.
+#[pyfunction]
+fn write_trace_csv(
+    py: Python<'_>,
+    path: PathBuf,
+    names: Vec<String>,
+    columns: Vec<PyReadonlyArray1<'_, f64>>,
+) -> PyResult<()> {
+    let cols: Vec<Vec<f64>> = columns.iter().map(|c| c.as_array().to_vec()).collect();
+    if cols.len() != names.len() || cols.iter().any(|c| c.len() != cols[0].len()) {
+        return Err(input_error(
+            "a trace needs one column of equal length per name",
+        ));
+    }
+    let trace = Trace::from_columns(names, cols);
+    py.allow_threads(|| myolab_io::trace_csv::write_trace_csv(&path, &trace))
+        .map_err(input_error)
+}
+
+fn column_map(json: &str) -> PyResult<ColumnMap> {
+    serde_json::from_str(json).map_err(|e| input_error(format!("options: {e}")))
+}
+
+type RecordingOut<'py> = (Vec<String>, Vec<Bound<'py, PyArray1<f64>>>, String);
+
+/// Read a recording as `import` would write it. Returns the column names, the arrays, and
+/// the rest (format, stimulus times, rate, protocol, metadata, warnings) as JSON.
+#[pyfunction]
+fn read_recording<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    options_json: &str,
+    all_channels: bool,
+) -> PyResult<RecordingOut<'py>> {
+    let map = column_map(options_json)?;
+    let rec = py
+        .allow_threads(|| myolab_pipeline::recording::import(&path, &map, all_channels))
+        .map_err(input_error)?;
+    Ok((rec.columns.clone(), arrays(py, &rec.data), to_json(&rec)?))
+}
+
+/// `inspect --json`, as JSON text.
+#[pyfunction]
+fn inspect(py: Python<'_>, path: PathBuf, options_json: &str) -> PyResult<String> {
+    let map = column_map(options_json)?;
+    let report = py
+        .allow_threads(|| myolab_io::open::inspect(myolab_io::open::open(&path, &map)?))
+        .map_err(input_error)?;
+    to_json(&report)
+}
+
+/// `models --json`, as JSON text.
+#[pyfunction]
+fn models() -> PyResult<String> {
+    to_json(&myolab_pipeline::catalogue::models())
+}
+
+fn load_plan(path: &Path) -> PyResult<(myolab_pipeline::Plan, String)> {
+    validate::load_plan(path).map_err(input_error)
+}
+
+/// `fit`: returns (report JSON as `fit --json`, the model and length offset as JSON, the
+/// fitted file's TOML text, warnings).
+#[pyfunction]
+fn fit(py: Python<'_>, plan_path: PathBuf) -> PyResult<(String, String, String, Vec<String>)> {
+    let (plan, text) = load_plan(&plan_path)?;
+    let dir = myolab_pipeline::plan::plan_dir(&plan_path);
+    let (fitted, warnings) = py
+        .allow_threads(|| -> myolab_pipeline::Result<_> {
+            let (data, warnings) = plan.load_trials(&dir)?;
+            Ok((validate::fit_plan(&plan, &data)?, warnings))
+        })
+        .map_err(|e| input_error(myolab_pipeline::locate(&plan_path, &text, e)))?;
+    let model = serde_json::json!({
+        "model": { "kind": "two_element", "parameters": fitted.model.params() },
+        "length_offset_mm": fitted.length_offset_mm,
+    });
+    Ok((
+        to_json(&fitted.report)?,
+        to_json(&model)?,
+        validate::fitted_toml(&fitted, &plan_path),
+        warnings,
+    ))
+}
+
+type ValidateOut<'py> = (
+    String,
+    Vec<(
+        String,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+    )>,
+    Option<String>,
+    Vec<String>,
+);
+
+/// `validate`: returns the validation (JSON as `validate --json`), per [[predict]] the trial
+/// and its time (s), measured force (N), predicted force (N) and activation, the fitted
+/// file's text when the plan's [fit] made one, and warnings.
+#[pyfunction]
+#[pyo3(signature = (plan_path, model_path=None))]
+fn validate_plan<'py>(
+    py: Python<'py>,
+    plan_path: PathBuf,
+    model_path: Option<PathBuf>,
+) -> PyResult<ValidateOut<'py>> {
+    let (plan, text) = load_plan(&plan_path)?;
+    let dir = myolab_pipeline::plan::plan_dir(&plan_path);
+    let source = model_path
+        .as_deref()
+        .map_or(ModelSource::Plan, ModelSource::File);
+    let (data, run, warnings) = py
+        .allow_threads(|| -> myolab_pipeline::Result<_> {
+            let (data, warnings) = plan.load_trials(&dir)?;
+            let run = validate::validate(&plan, &plan_path, &data, source)?;
+            Ok((data, run, warnings))
+        })
+        .map_err(|e| input_error(myolab_pipeline::locate(&plan_path, &text, e)))?;
+    let traces = run
+        .predictions
+        .iter()
+        .map(|p| {
+            let d = &data[&p.trial];
+            (
+                p.trial.clone(),
+                PyArray1::from_slice(py, &d.time_s),
+                PyArray1::from_slice(py, &d.force_n),
+                PyArray1::from_slice(py, &p.force_n),
+                PyArray1::from_slice(py, &p.activation),
+            )
+        })
+        .collect();
+    Ok((
+        to_json(&run.validation)?,
+        traces,
+        run.fitted
+            .as_ref()
+            .map(|f| validate::fitted_toml(f, &plan_path)),
+        warnings,
+    ))
+}
+
+#[pymodule]
+fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("InputError", m.py().get_type::<InputError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(read_text, m)?)?;
+    m.add_function(wrap_pyfunction!(write_trace_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(read_recording, m)?)?;
+    m.add_function(wrap_pyfunction!(inspect, m)?)?;
+    m.add_function(wrap_pyfunction!(models, m)?)?;
+    m.add_function(wrap_pyfunction!(fit, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_plan, m)?)?;
+    Ok(())
+}
