@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping
-from typing import Any, Dict, Iterator, List, Optional, Union
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Union
 
 import numpy as np
 
@@ -38,6 +38,7 @@ __all__ = [
     "models",
     "fit",
     "validate",
+    "screen",
     "sweep",
     "__version__",
 ]
@@ -239,6 +240,38 @@ def validate(plan: PathLike, model: Optional[PathLike] = None) -> Dict[str, Any]
     }
     out["fitted_toml"] = fitted
     return out
+
+
+def screen(
+    references: Sequence[PathLike],
+    trials: Union[PathLike, Sequence[PathLike], None] = None,
+    *,
+    trials_dir: Optional[PathLike] = None,
+    threshold: float = 20.0,
+    columns: Optional[Mapping[str, str]] = None,
+    units: Optional[Mapping[str, str]] = None,
+    gear_ratio: Optional[float] = None,
+    invert_position: bool = False,
+) -> Dict[str, Any]:
+    """Screen trials as non-negative combinations of reference responses (Perreault et al.
+    II.D), as ``myolab screen``: ``trials`` (one path or several) and every recording in
+    ``trials_dir`` except the references; ``threshold`` is the percent-RMS acceptance limit
+    (the paper's 20 %). Returns the dict ``screen --json`` prints."""
+    if trials is None:
+        trial_list: List[str] = []
+    elif isinstance(trials, (str, os.PathLike)):
+        trial_list = [os.fspath(trials)]
+    else:
+        trial_list = [os.fspath(t) for t in trials]
+    return json.loads(
+        _myolab.screen(
+            [os.fspath(r) for r in references],
+            trial_list,
+            None if trials_dir is None else os.fspath(trials_dir),
+            float(threshold),
+            _options(None, columns, units, gear_ratio, invert_position),
+        )
+    )
 
 
 from ._sweep import sweep  # noqa: E402

@@ -55,3 +55,17 @@ def validate_plan(
 ]:
     """(validation JSON, per trial (name, time, measured, predicted, activation), fitted TOML
     or None, warnings)."""
+
+def rust_simulate_seconds(
+    source: str, label: str, base_dir: str, is_json: bool, repeats: int
+) -> float:
+    """Benchmark support: mean seconds of parsing and running the experiment in Rust alone."""
+
+def screen(
+    references: List[str],
+    trials: List[str],
+    trials_dir: Optional[str],
+    threshold: float,
+    options_json: str,
+) -> str:
+    """`screen --json` as JSON text."""

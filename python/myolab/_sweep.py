@@ -75,6 +75,7 @@ def sweep(
     executor: Optional[str] = None,
     traces: bool = False,
     threads: Optional[int] = None,
+    chunk: Optional[int] = None,
     progress: bool = True,
 ) -> List[Dict[str, Any]]:
     """Run ``experiment`` (a path or a dict, as :func:`myolab.simulate`) once per parameter
@@ -90,7 +91,8 @@ def sweep(
 
     ``executor=None`` runs on local threads (``threads``, default all cores);
     ``executor="ray"`` sends each run as a Ray task to the cluster ``ray.init()`` connected
-    to (started locally if it was not called).
+    to (started locally if it was not called), ``chunk`` runs per task (default: 8 tasks
+    per CPU of the cluster, at most 256 runs each). Neither changes a number.
     """
     from . import Trace, _experiment_source
 
@@ -108,7 +110,7 @@ def sweep(
                 results.append(f.result())
                 bar.step()
     elif executor == "ray":
-        results = _run_on_ray(src, label, base, is_json, overs, traces, bar)
+        results = _run_on_ray(src, label, base, is_json, overs, traces, bar, chunk)
     else:
         raise _myolab.InputError(f"sweep: executor `{executor}`: known executors are None and \"ray\"")
     rows = []
@@ -132,7 +134,19 @@ def sweep(
     return rows
 
 
-def _run_on_ray(src, label, base, is_json, overs, traces, bar):
+def _run_chunk(src: str, label: str, base: str, is_json: bool, overs: List[str], traces: bool):
+    """Several runs in one Ray task: a task costs about a millisecond of scheduling, as much
+    as a short run, so runs travel in chunks."""
+    return [_run_one(src, label, base, is_json, o, traces) for o in overs]
+
+
+def chunk_size(runs: int, cpus: int) -> int:
+    """Runs per Ray task: enough tasks to keep every CPU busy to the end (8 per CPU), at most
+    256 runs each so that progress and failures stay fine-grained."""
+    return max(1, min(256, -(-runs // (8 * max(1, cpus)))))
+
+
+def _run_on_ray(src, label, base, is_json, overs, traces, bar, chunk=None):
     try:
         import ray
     except ImportError as e:  # pragma: no cover - depends on the environment
@@ -141,20 +155,23 @@ def _run_on_ray(src, label, base, is_json, overs, traces, bar):
         ) from e
     if not ray.is_initialized():
         ray.init()
-    task = ray.remote(_run_one)
+    cpus = int(ray.cluster_resources().get("CPU", 1))
+    size = chunk or chunk_size(len(overs), cpus)
+    task = ray.remote(_run_chunk)
     # the experiment text is put in the object store once, not once per task
     src_ref = ray.put(src)
-    refs = [task.remote(src_ref, label, base, is_json, o, traces) for o in overs]
+    chunks = [overs[i : i + size] for i in range(0, len(overs), size)]
+    refs = [task.remote(src_ref, label, base, is_json, c, traces) for c in chunks]
     index = {r: i for i, r in enumerate(refs)}
     results: List[Any] = [None] * len(refs)
     pending = list(refs)
     while pending:
-        ready, pending = ray.wait(pending, num_returns=min(len(pending), 64), timeout=None)
+        ready, pending = ray.wait(pending, num_returns=1, timeout=None)
         for r in ready:
             try:
                 results[index[r]] = ray.get(r)
             except ray.exceptions.RayTaskError as e:
-                cause = e.as_instanceof_cause()
-                raise cause from None
-            bar.step()
-    return results
+                raise e.as_instanceof_cause() from None
+            for _ in chunks[index[r]]:
+                bar.step()
+    return [x for chunk_results in results for x in chunk_results]

@@ -246,6 +246,62 @@ fn validate_plan<'py>(
     ))
 }
 
+/// `screen --json`, as JSON text: each trial (and each recording of `trials_dir` that is
+/// not a reference) against the references.
+#[pyfunction]
+#[pyo3(signature = (references, trials, trials_dir, threshold, options_json))]
+fn screen(
+    py: Python<'_>,
+    references: Vec<PathBuf>,
+    trials: Vec<PathBuf>,
+    trials_dir: Option<PathBuf>,
+    threshold: f64,
+    options_json: &str,
+) -> PyResult<String> {
+    use myolab_pipeline::screen::{screen, trial_paths, Screening};
+    let map = column_map(options_json)?;
+    let report = py
+        .allow_threads(|| -> myolab_pipeline::Result<_> {
+            let mut paths = trials.clone();
+            paths.extend(trial_paths(&references, None, trials_dir.as_deref())?);
+            let results = screen(&references, &paths, threshold, &map)?;
+            Ok(Screening::new(threshold, &references, results))
+        })
+        .map_err(input_error)?;
+    to_json(&report)
+}
+
+/// Benchmark support (`python/bench/bench_python.py`): the mean seconds of parsing and
+/// running the experiment in Rust alone, `repeats` times, with no Python objects made: the
+/// baseline of the Python call's overhead.
+#[pyfunction]
+fn rust_simulate_seconds(
+    py: Python<'_>,
+    source: &str,
+    label: &str,
+    base_dir: PathBuf,
+    is_json: bool,
+    repeats: usize,
+) -> PyResult<f64> {
+    let label = PathBuf::from(label);
+    py.allow_threads(|| -> myolab_pipeline::Result<f64> {
+        let started = std::time::Instant::now();
+        for _ in 0..repeats.max(1) {
+            let exp = if is_json {
+                let table: toml::Table = serde_json::from_str(source).map_err(|e| {
+                    myolab_pipeline::ConfigError::new("", "", format!("experiment: {e}"))
+                })?;
+                experiment_from_table(table, &[])?
+            } else {
+                experiment_from_text(&label, source, &[])?
+            };
+            std::hint::black_box(myolab_pipeline::run_experiment(&exp, &base_dir)?);
+        }
+        Ok(started.elapsed().as_secs_f64() / repeats.max(1) as f64)
+    })
+    .map_err(input_error)
+}
+
 #[pymodule]
 fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", m.py().get_type::<InputError>())?;
@@ -258,5 +314,7 @@ fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(models, m)?)?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_function(wrap_pyfunction!(validate_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(rust_simulate_seconds, m)?)?;
+    m.add_function(wrap_pyfunction!(screen, m)?)?;
     Ok(())
 }

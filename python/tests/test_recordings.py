@@ -52,3 +52,16 @@ def test_options_reach_the_reader():
 
 def test_models_equal_the_cli():
     assert myolab.models() == cli_json("models")
+
+
+def test_screen_equals_the_cli():
+    refs = [f"examples/screening/references/ref-{r}hz.csv" for r in (10, 20, 30)]
+    cli = cli_json("screen", *[x for r in refs for x in ("--reference", r)],
+                   "--trials", "examples/screening/trials")
+    py = myolab.screen(refs, trials_dir="examples/screening/trials")
+    py["references"] = [str(r) for r in py["references"]]
+    assert py == cli
+    one = myolab.screen(refs, "examples/screening/trials/steady-25hz.csv", threshold=5.0)
+    assert [t["trial"] for t in one["trials"]] == ["steady-25hz.csv"]
+    with pytest.raises(myolab.InputError, match="`threshold` = -1"):
+        myolab.screen(refs, "examples/screening/trials/steady-25hz.csv", threshold=-1.0)

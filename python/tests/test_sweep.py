@@ -37,6 +37,14 @@ def test_rows_equal_single_runs():
     assert peaks[0] < peaks[1] < peaks[2]
 
 
+def test_chunks_keep_every_cpu_busy():
+    from myolab._sweep import chunk_size
+
+    assert chunk_size(10_000, 2) == 256
+    assert chunk_size(100, 2) == 7
+    assert chunk_size(3, 2) == 1
+
+
 def test_unknown_executor_is_refused():
     with pytest.raises(myolab.InputError, match="executor `dask`"):
         myolab.sweep(EXP, [{"model.parameters.f_max_n": 20.0}], executor="dask")
@@ -64,7 +72,11 @@ def test_ray_equals_the_local_runner():
         for e, runs in ((exp, sets), (EXP, file_sets)):
             local = myolab.sweep(e, runs, traces=True, progress=False)
             remote = myolab.sweep(e, runs, traces=True, executor="ray", progress=False)
-            assert len(local) == len(remote) == 4
+            # one run per task, and all four in one: the same numbers
+            single = myolab.sweep(e, runs, traces=True, executor="ray", chunk=1, progress=False)
+            assert len(local) == len(remote) == len(single) == 4
+            for a, b in zip(local, single):
+                assert a["summary"] == b["summary"]
             for a, b in zip(local, remote):
                 assert a["summary"] == b["summary"]
                 for col in a["trace"]:

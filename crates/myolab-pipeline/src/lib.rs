@@ -16,6 +16,7 @@ mod locate;
 pub mod plan;
 pub mod recording;
 pub mod run;
+pub mod screen;
 pub mod text;
 pub mod validate;
 
