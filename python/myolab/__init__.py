@@ -196,14 +196,16 @@ def _warn(warnings: List[str]) -> None:
         _w.warn(w, stacklevel=3)
 
 
-def fit(plan: PathLike) -> Dict[str, Any]:
+def fit(plan: PathLike, accept_poor_fit: bool = False) -> Dict[str, Any]:
     """Fit a plan's ``[fit]`` table, as ``myolab fit``.
 
     Returns ``{"report": …, "model": {"kind", "parameters"}, "length_offset_mm": …,
     "toml": …}``: the report is the object ``fit --json`` prints; ``toml`` is the text of the
-    file ``fit --out`` writes (loadable by :func:`validate` ``model=``).
+    file ``fit --out`` writes (loadable by :func:`validate` ``model=``). A fit with problems
+    (``report["problems"]``: parameters the data do not determine, values on their bounds, no
+    convergence) raises :class:`InputError` naming them, unless ``accept_poor_fit``.
     """
-    report, model, text, warnings = _myolab.fit(os.fspath(plan))
+    report, model, text, warnings = _myolab.fit(os.fspath(plan), accept_poor_fit)
     _warn(warnings)
     fitted = json.loads(model)
     return {
@@ -214,7 +216,9 @@ def fit(plan: PathLike) -> Dict[str, Any]:
     }
 
 
-def validate(plan: PathLike, model: Optional[PathLike] = None) -> Dict[str, Any]:
+def validate(
+    plan: PathLike, model: Optional[PathLike] = None, accept_poor_fit: bool = False
+) -> Dict[str, Any]:
     """Fit (or load) the model, obtain activation, predict each ``[[predict]]`` trial and
     score it, as ``myolab validate``.
 
@@ -225,7 +229,7 @@ def validate(plan: PathLike, model: Optional[PathLike] = None) -> Dict[str, Any]
     ``[fit]`` made the model.
     """
     v, traces, fitted, warnings = _myolab.validate_plan(
-        os.fspath(plan), None if model is None else os.fspath(model)
+        os.fspath(plan), None if model is None else os.fspath(model), accept_poor_fit
     )
     _warn(warnings)
     out = json.loads(v)

@@ -34,11 +34,11 @@ def inspect(path: str, options_json: str) -> str:
 def models() -> str:
     """`models --json` as JSON text."""
 
-def fit(plan_path: str) -> Tuple[str, str, str, List[str]]:
+def fit(plan_path: str, accept_poor_fit: bool = False) -> Tuple[str, str, str, List[str]]:
     """(report JSON, model JSON, fitted-file TOML, warnings)."""
 
 def validate_plan(
-    plan_path: str, model_path: Optional[str] = None
+    plan_path: str, model_path: Optional[str] = None, accept_poor_fit: bool = False
 ) -> Tuple[
     str,
     List[

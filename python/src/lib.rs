@@ -166,13 +166,20 @@ fn load_plan(path: &Path) -> PyResult<(myolab_pipeline::Plan, String)> {
 /// `fit`: returns (report JSON as `fit --json`, the model and length offset as JSON, the
 /// fitted file's TOML text, warnings).
 #[pyfunction]
-fn fit(py: Python<'_>, plan_path: PathBuf) -> PyResult<(String, String, String, Vec<String>)> {
+#[pyo3(signature = (plan_path, accept_poor_fit=false))]
+fn fit(
+    py: Python<'_>,
+    plan_path: PathBuf,
+    accept_poor_fit: bool,
+) -> PyResult<(String, String, String, Vec<String>)> {
     let (plan, text) = load_plan(&plan_path)?;
     let dir = myolab_pipeline::plan::plan_dir(&plan_path);
     let (fitted, warnings) = py
         .allow_threads(|| -> myolab_pipeline::Result<_> {
             let (data, warnings) = plan.load_trials(&dir)?;
-            Ok((validate::fit_plan(&plan, &data)?, warnings))
+            let fitted = validate::fit_plan(&plan, &data)?;
+            fitted.check(accept_poor_fit)?;
+            Ok((fitted, warnings))
         })
         .map_err(|e| input_error(myolab_pipeline::locate(&plan_path, &text, e)))?;
     let model = serde_json::json!({
@@ -204,11 +211,12 @@ type ValidateOut<'py> = (
 /// and its time (s), measured force (N), predicted force (N) and activation, the fitted
 /// file's text when the plan's [fit] made one, and warnings.
 #[pyfunction]
-#[pyo3(signature = (plan_path, model_path=None))]
+#[pyo3(signature = (plan_path, model_path=None, accept_poor_fit=false))]
 fn validate_plan<'py>(
     py: Python<'py>,
     plan_path: PathBuf,
     model_path: Option<PathBuf>,
+    accept_poor_fit: bool,
 ) -> PyResult<ValidateOut<'py>> {
     let (plan, text) = load_plan(&plan_path)?;
     let dir = myolab_pipeline::plan::plan_dir(&plan_path);
@@ -218,7 +226,7 @@ fn validate_plan<'py>(
     let (data, run, warnings) = py
         .allow_threads(|| -> myolab_pipeline::Result<_> {
             let (data, warnings) = plan.load_trials(&dir)?;
-            let run = validate::validate(&plan, &plan_path, &data, source)?;
+            let run = validate::validate(&plan, &plan_path, &data, source, accept_poor_fit)?;
             Ok((data, run, warnings))
         })
         .map_err(|e| input_error(myolab_pipeline::locate(&plan_path, &text, e)))?;

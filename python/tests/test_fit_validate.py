@@ -51,3 +51,31 @@ def test_validate_with_a_fitted_file(tmp_path):
     b = cli_json("validate", PLAN, "--out", tmp_path / "v", "--model", fitted)
     assert a["trials"] == b["trials"]
     assert a["fit"] is None and a["fitted_toml"] is None
+
+
+def test_a_poor_fit_raises_unless_accepted(tmp_path):
+    from conftest import ROOT
+
+    text = (ROOT / PLAN).read_text()
+    head, predict = text[: text.index("[fit]")], text[text.index("[[predict]]") :]
+    plan = tmp_path / "poor.toml"
+    plan.write_text(
+        (
+            head
+            + '[fit]\nparameter = [\n  { name = "f_max_n", positive = true },\n'
+            + '  { name = "v_max_lopt_per_s", positive = true },\n]\n\n'
+            + '[[fit.window]]\ntrial = "F43"\nstart_s = 2.5\nend_s = 10.0\nkind = "steady"\n'
+            + 'activation = 1.0\nvelocity = "zero"\nevery = 5\n\n'
+            + predict
+        ).replace("../data/", f"{ROOT}/data/")
+    )
+    import pytest
+
+    with pytest.raises(myolab.InputError, match="`v_max_lopt_per_s`.*shortening at several known speeds"):
+        myolab.fit(plan)
+    with pytest.raises(myolab.InputError, match="the fit cannot be trusted"):
+        myolab.validate(plan)
+    r = myolab.fit(plan, accept_poor_fit=True)
+    assert [p["parameter"] for p in r["report"]["problems"]] == ["v_max_lopt_per_s"]
+    v = myolab.validate(plan, accept_poor_fit=True)
+    assert v["fit"]["problems"] == r["report"]["problems"]

@@ -85,6 +85,10 @@ enum Command {
         /// Write a figure per fitted trial (measured and fitted force) into this folder.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Write the fit even when it has problems (parameters the data do not determine,
+        /// values on their bounds, no convergence), which otherwise refuse it.
+        #[arg(long)]
+        accept_poor_fit: bool,
         #[arg(long)]
         json: bool,
     },
@@ -97,6 +101,9 @@ enum Command {
         /// Use a model written by `myolab fit` instead of the plan's [fit].
         #[arg(long)]
         model: Option<PathBuf>,
+        /// Validate with the plan's fit even when it has problems (see `fit`).
+        #[arg(long)]
+        accept_poor_fit: bool,
         #[arg(long)]
         json: bool,
     },
@@ -250,14 +257,16 @@ fn dispatch(cli: Cli) -> Result<()> {
             plan,
             out,
             plot,
+            accept_poor_fit,
             json,
-        } => validate_cmd::fit_cmd(&plan, &out, json, plot.as_deref()),
+        } => validate_cmd::fit_cmd(&plan, &out, json, plot.as_deref(), accept_poor_fit),
         Command::Validate {
             plan,
             out,
             model,
+            accept_poor_fit,
             json,
-        } => validate_cmd::validate_cmd(&plan, &out, model.as_deref(), json),
+        } => validate_cmd::validate_cmd(&plan, &out, model.as_deref(), json, accept_poor_fit),
         Command::Screen {
             references,
             trial,

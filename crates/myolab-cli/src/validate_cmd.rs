@@ -13,14 +13,38 @@ use myolab_report::{Figure, Panel, Series};
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// A fit's status in words: never "converged" alone when the fit has problems.
+fn fit_status(r: &FitReport) -> String {
+    match (r.converged, r.problems.len()) {
+        (false, _) => "NOT converged".into(),
+        (true, 0) => "converged".into(),
+        (true, n) => format!("POOR: the optimiser stopped, but {n} problem(s) below"),
+    }
+}
+
+/// The inversions that clipped (Perreault et al. II.E cannot reach the force: the fibre at
+/// its speed limit, or a force beyond the model's at `max_activation`), with the fraction of
+/// samples. Samples below the floor (a force under the passive force, as at rest) are
+/// ordinary and only counted in validation.json.
+fn inversion_notes(inverted: &std::collections::BTreeMap<String, Inverted>) -> Vec<String> {
+    inverted
+        .iter()
+        .filter(|(_, inv)| inv.clipped > 0)
+        .map(|(src, inv)| {
+            format!(
+                "activation inverted from {src}: {} of {} samples ({:.1} %) clipped at the ceiling (the fibre at its speed limit, or a force beyond the model's); the prediction there is not the model's",
+                inv.clipped,
+                inv.time_s.len(),
+                100.0 * inv.clipped as f64 / inv.time_s.len().max(1) as f64,
+            )
+        })
+        .collect()
+}
+
 fn print_report(r: &FitReport) {
     println!(
         "fit: {} after {} iterations ({}), RMS residual {:.4} N over {} residuals, {:.3} s",
-        if r.converged {
-            "converged"
-        } else {
-            "NOT converged"
-        },
+        fit_status(r),
         r.iterations,
         r.reason,
         r.rmse_n,
@@ -43,9 +67,18 @@ fn print_report(r: &FitReport) {
     for w in &r.windows {
         println!("  window {:<28} RMS {:.4} N", w.window, w.rmse_n);
     }
+    for p in &r.problems {
+        println!("  PROBLEM {p}");
+    }
 }
 
-pub fn fit_cmd(path: &Path, out: &Path, json: bool, plot_dir: Option<&Path>) -> Result<()> {
+pub fn fit_cmd(
+    path: &Path,
+    out: &Path,
+    json: bool,
+    plot_dir: Option<&Path>,
+    accept_poor_fit: bool,
+) -> Result<()> {
     let (plan, text) = load_plan(path)?;
     let dir = plan::plan_dir(path);
     let mut outputs = Outputs::new()
@@ -58,7 +91,22 @@ pub fn fit_cmd(path: &Path, out: &Path, json: bool, plot_dir: Option<&Path>) -> 
     outputs.check()?;
     let run = || -> myolab_pipeline::Result<_> {
         let (data, warnings) = plan.load_trials(&dir)?;
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
         let fitted = pipeline::fit_plan(&plan, &data)?;
+        if fitted.check(accept_poor_fit).is_err() {
+            // the user sees what was fitted before the refusal
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&fitted.report).expect("serialises")
+                );
+            } else {
+                print_report(&fitted.report);
+            }
+        }
+        fitted.check(accept_poor_fit)?;
         let mut figures = Vec::new();
         if plot_dir.is_some() {
             let mut drawn = std::collections::BTreeSet::new();
@@ -87,12 +135,9 @@ pub fn fit_cmd(path: &Path, out: &Path, json: bool, plot_dir: Option<&Path>) -> 
                 figures.push((format!("fit-{}.svg", file_stem(&w.trial)), fig.to_svg()));
             }
         }
-        Ok((fitted, figures, warnings))
+        Ok((fitted, figures))
     };
-    let (fitted, figures, warnings) = run().map_err(|e| myolab_pipeline::locate(path, &text, e))?;
-    for w in &warnings {
-        eprintln!("warning: {w}");
-    }
+    let (fitted, figures) = run().map_err(|e| myolab_pipeline::locate(path, &text, e))?;
     // every output is made before any is put in place
     let staged = match plot_dir {
         Some(pd) => {
@@ -164,6 +209,7 @@ pub fn validate_cmd(
     target: &Path,
     model_file: Option<&Path>,
     json: bool,
+    accept_poor_fit: bool,
 ) -> Result<()> {
     let (plan, text) = load_plan(path)?;
     let dir = plan::plan_dir(path);
@@ -179,7 +225,7 @@ pub fn validate_cmd(
         for w in &warnings {
             eprintln!("warning: {w}");
         }
-        let run = pipeline::validate(&plan, path, &data, source)?;
+        let run = pipeline::validate(&plan, path, &data, source, accept_poor_fit)?;
         Ok((data, run))
     })()
     .map_err(|e| myolab_pipeline::locate(path, &text, e))?;
@@ -228,7 +274,11 @@ pub fn validate_cmd(
         )?;
     }
     write_string_atomic(&out.join("summary.csv"), &summary_csv(&v))?;
-    write_string_atomic(&out.join("summary.md"), &summary_md(&v, &plan))?;
+    let notes = inversion_notes(&run.inverted);
+    for n in &notes {
+        eprintln!("warning: {n}");
+    }
+    write_string_atomic(&out.join("summary.md"), &summary_md(&v, &plan, &notes))?;
     write_string_atomic(
         &out.join("validation.json"),
         &serde_json::to_string_pretty(&v)?,
@@ -298,7 +348,7 @@ fn summary_csv(v: &Validation) -> String {
     s
 }
 
-fn summary_md(v: &Validation, plan: &Plan) -> String {
+fn summary_md(v: &Validation, plan: &Plan, notes: &[String]) -> String {
     let mut s = format!(
         "# Validation: {}\n\nPlan `{}`; model: {}; length offset {:.3} mm.\n\n",
         plan.name.as_deref().unwrap_or("unnamed"),
@@ -310,7 +360,7 @@ fn summary_md(v: &Validation, plan: &Plan) -> String {
         writeln!(
             s,
             "## Fit\n\n{} after {} iterations, RMS residual {:.4} N ({} residuals).\n\n| parameter | value | SE | start |\n|---|---|---|---|",
-            if r.converged { "Converged" } else { "Not converged" },
+            fit_status(r),
             r.iterations,
             r.rmse_n,
             r.residuals
@@ -323,6 +373,21 @@ fn summary_md(v: &Validation, plan: &Plan) -> String {
                 e.name, e.value, e.std_error, e.initial
             )
             .expect("string write");
+        }
+        s.push('\n');
+    }
+    if let Some(r) = &v.fit {
+        for p in &r.problems {
+            writeln!(s, "- **Problem**: {p}").expect("string write");
+        }
+        if !r.problems.is_empty() {
+            s.push('\n');
+        }
+    }
+    if !notes.is_empty() {
+        s.push_str("## Inversion\n\n");
+        for n in notes {
+            writeln!(s, "- {n}").expect("string write");
         }
         s.push('\n');
     }

@@ -446,3 +446,148 @@ fn ready_plans_of_the_standard_experiments_recover_the_truth() {
         assert!(out.exists());
     }
 }
+
+/// The Herzog plan with its [fit] replaced: the maximum shortening speed fitted on an
+/// isometric plateau (velocity zero), which cannot determine it.
+fn undetermined_plan(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(repo().join("examples/herzog-leonard-2002.toml")).unwrap();
+    let head = &text[..text.find("[fit]").unwrap()];
+    let predict = &text[text.find("[[predict]]").unwrap()..];
+    let plan = format!(
+        "{head}[fit]\nparameter = [\n  {{ name = \"f_max_n\", positive = true }},\n  {{ name = \"v_max_lopt_per_s\", positive = true }},\n]\n\n[[fit.window]]\ntrial = \"F43\"\nstart_s = 2.5\nend_s = 10.0\nkind = \"steady\"\nactivation = 1.0\nvelocity = \"zero\"\nevery = 5\n\n{predict}"
+    )
+    .replace("../data/", &format!("{}/data/", repo().display()));
+    let p = dir.join("undetermined.toml");
+    std::fs::write(&p, plan).unwrap();
+    p
+}
+
+#[test]
+fn a_fit_the_data_do_not_determine_is_refused_naming_the_parameter_and_the_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = undetermined_plan(dir.path());
+    let out = dir.path().join("fitted.toml");
+    let r = myolab()
+        .args([
+            "fit".as_ref(),
+            plan.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(!r.status.success(), "a poor fit must fail: {stdout}");
+    assert!(stderr.contains("the fit cannot be trusted"), "{stderr}");
+    assert!(stderr.contains("`v_max_lopt_per_s`"), "{stderr}");
+    assert!(
+        stderr.contains("shortening at several known speeds"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("`f_max_n`"),
+        "F_max is determined: {stderr}"
+    );
+    // never "converged" alone, and nothing written
+    assert!(
+        stdout.contains("POOR") && stdout.contains("PROBLEM"),
+        "{stdout}"
+    );
+    assert!(!out.exists());
+    let v = dir.path().join("v");
+    let r = myolab()
+        .args([
+            "validate".as_ref(),
+            plan.as_os_str(),
+            "--out".as_ref(),
+            v.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("`v_max_lopt_per_s`"));
+    assert!(!v.exists());
+    // accepted on request: written, with its problems in the report
+    let report = run_json([
+        "fit".as_ref(),
+        plan.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--accept-poor-fit".as_ref(),
+        "--json".as_ref(),
+    ]);
+    let problems = report["problems"].as_array().unwrap();
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert_eq!(problems[0]["parameter"], "v_max_lopt_per_s");
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert!(written.contains("problems = [") && written.contains("v_max_lopt_per_s"));
+}
+
+#[test]
+fn a_window_with_movement_or_past_its_recording_is_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("examples/herzog-leonard-2002.toml"))
+        .unwrap()
+        .replace("../data/", &format!("{}/data/", repo().display()));
+    for (from, to, expect) in [
+        // F45's plateau window stretched over its 6 → 9 mm stretch
+        ("end_s = 4.1\n", "end_s = 6.0\n", "window 3 (trial `F45`, 2.5 to 6 s) declares velocity = \"zero\", but its length changes by"),
+        // F49's window past the recording's last sample (14.99 s)
+        ("end_s = 14.99\n", "end_s = 16.0\n", "window 5 (trial `F49`, 0 to 16 s) runs past the end of its recording (0 to 14.99 s)"),
+    ] {
+        assert!(text.contains(from));
+        let p = dir.path().join("plan.toml");
+        std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+        let out = dir.path().join("fitted.toml");
+        let r = myolab()
+            .args(["fit".as_ref(), p.as_os_str(), "--out".as_ref(), out.as_os_str()])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success());
+        assert!(stderr.contains(expect), "{stderr}");
+        assert!(stderr.contains("[fit.window."), "names the table: {stderr}");
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn clipping_during_an_inversion_is_reported_with_its_fraction() {
+    let dir = tempfile::tempdir().unwrap();
+    // a ceiling of 0.5 cannot reach F43's tetanic force: most of its plateau clips
+    let text = std::fs::read_to_string(repo().join("examples/herzog-leonard-2002.toml"))
+        .unwrap()
+        .replace("../data/", &format!("{}/data/", repo().display()))
+        .replacen(
+            "smoothing_s = 0.1\n",
+            "smoothing_s = 0.1\nmax_activation = 0.5\n",
+            1,
+        );
+    let p = dir.path().join("plan.toml");
+    std::fs::write(&p, text).unwrap();
+    let out = dir.path().join("v");
+    let r = myolab()
+        .args([
+            "validate".as_ref(),
+            p.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap())
+            .unwrap();
+    let clipped = trial(&v, "F44")["inverted_clipped"].as_u64().unwrap();
+    assert!(clipped > 100, "{clipped}");
+    let note = format!(
+        "activation inverted from F43: {clipped} of 1500 samples ({:.1} %) clipped at the ceiling",
+        100.0 * clipped as f64 / 1500.0
+    );
+    assert!(stderr.contains(&note), "{stderr}");
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("## Inversion") && md.contains(&note), "{md}");
+}

@@ -117,7 +117,8 @@ pub enum FitError {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Fit {
     pub params: Vec<f64>,
-    /// Standard errors (NaN where the Jacobian is rank-deficient).
+    /// Standard errors: NaN for a parameter the residuals do not depend on (its Jacobian
+    /// column vanishes; the others keep theirs), and for all when the rest of JᵀJ is singular.
     pub std_errors: Vec<f64>,
     pub correlation: Vec<Vec<f64>>,
     /// `Σ r²` at the solution.
@@ -319,11 +320,30 @@ fn uncertainty<P: Residuals + ?Sized>(
     let Some(jp) = sys.jacobian_p(p, r, h) else {
         return nan;
     };
-    let mut a = vec![vec![0.0; n]; n];
+    // a parameter whose Jacobian column vanishes does not change the residuals: the data do
+    // not determine it (its SE is NaN), and it is left out of the inversion so that the
+    // others' uncertainties are still reported
+    let norms: Vec<f64> = (0..n)
+        .map(|k| {
+            (0..m)
+                .map(|i| jp[i * n + k] * jp[i * n + k])
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    let largest = norms.iter().copied().fold(0.0, f64::max);
+    let kept: Vec<usize> = (0..n)
+        .filter(|&k| norms[k].is_finite() && norms[k] > 1e-12 * largest)
+        .collect();
+    if kept.is_empty() {
+        return nan;
+    }
+    let nk = kept.len();
+    let mut a = vec![vec![0.0; nk]; nk];
     for i in 0..m {
-        for k in 0..n {
-            for l in 0..n {
-                a[k][l] += jp[i * n + k] * jp[i * n + l];
+        for (kk, &k) in kept.iter().enumerate() {
+            for (ll, &l) in kept.iter().enumerate() {
+                a[kk][ll] += jp[i * n + k] * jp[i * n + l];
             }
         }
     }
@@ -333,14 +353,13 @@ fn uncertainty<P: Residuals + ?Sized>(
     } else {
         f64::NAN
     };
-    let se: Vec<f64> = (0..n).map(|k| (s2 * inv[k][k]).sqrt()).collect();
-    let corr = (0..n)
-        .map(|k| {
-            (0..n)
-                .map(|l| inv[k][l] / (inv[k][k] * inv[l][l]).sqrt())
-                .collect()
-        })
-        .collect();
+    let (mut se, mut corr) = nan;
+    for (kk, &k) in kept.iter().enumerate() {
+        se[k] = (s2 * inv[kk][kk]).sqrt();
+        for (ll, &l) in kept.iter().enumerate() {
+            corr[k][l] = inv[kk][ll] / (inv[kk][kk] * inv[ll][ll]).sqrt();
+        }
+    }
     (se, corr)
 }
 
@@ -455,5 +474,45 @@ mod tests {
             ),
             Err(FitError::Underdetermined { .. })
         ));
+    }
+
+    #[test]
+    fn a_parameter_the_residuals_ignore_gets_nan_and_the_others_keep_their_errors() {
+        // y = a·x + noise-free offsets; `b` never enters the residuals
+        struct Line;
+        impl Residuals for Line {
+            fn n_residuals(&self) -> usize {
+                20
+            }
+            fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String> {
+                for (i, ri) in r.iter_mut().enumerate() {
+                    let x = i as f64;
+                    // a small deterministic misfit so that s² > 0
+                    let y = 2.0 * x + if i % 2 == 0 { 0.1 } else { -0.1 };
+                    *ri = p[0] * x - y;
+                }
+                Ok(())
+            }
+        }
+        let f = levenberg_marquardt(
+            &Line,
+            &[1.0, 5.0],
+            &[Bound::Free, Bound::Free],
+            Options::default(),
+        )
+        .unwrap();
+        assert!((f.params[0] - 2.0).abs() < 1e-3, "{:?}", f.params);
+        assert!(f.std_errors[1].is_nan(), "{:?}", f.std_errors);
+        // the slope's SE is that of a one-parameter fit: s/sqrt(Σx²), s² = Σr²/(m − n)
+        let sxx: f64 = (0..20).map(|i| (i * i) as f64).sum();
+        let s2 = f.sum_squares / (20.0 - 2.0);
+        let expected = (s2 / sxx).sqrt();
+        assert!(
+            (f.std_errors[0] - expected).abs() < 1e-6 * expected,
+            "{} vs {expected}",
+            f.std_errors[0]
+        );
+        assert_eq!(f.correlation[0][0], 1.0);
+        assert!(f.correlation[0][1].is_nan());
     }
 }

@@ -77,6 +77,10 @@ pub enum Error {
     /// A model file written by `myolab fit` that cannot be loaded.
     #[error("{}: {problem}", path.display())]
     Fitted { path: PathBuf, problem: String },
+    /// A fit with problems (parameters the data do not determine, …), refused unless the
+    /// user accepts it.
+    #[error("the fit cannot be trusted: {}; nothing written (to accept it: --accept-poor-fit, or accept_poor_fit=True in Python)", problems.join("; "))]
+    PoorFit { problems: Vec<String> },
     #[error(transparent)]
     Param(#[from] ParamError),
     #[error(transparent)]

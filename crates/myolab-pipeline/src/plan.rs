@@ -470,6 +470,11 @@ impl Plan {
                 }
                 .into());
             }
+            check_window(i, w, d).map_err(|(key, message)| ConfigError {
+                table: table.clone(),
+                key: key.into(),
+                message,
+            })?;
             let name = format!("{} {}-{} s", w.trial, w.start_s, w.end_s);
             let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
             match w.kind {
@@ -503,6 +508,64 @@ impl Plan {
             trace,
         })
     }
+}
+
+/// What a fit window must satisfy besides holding samples: it lies inside its recording
+/// (half a sample of slack at each end), and a window that declares `velocity = "zero"`
+/// holds no movement: its smoothed length changes by no more than five times the length
+/// channel's noise (the SD of raw minus smoothed length in the window), and at most 0.05 mm
+/// on a noise-free channel. Returns the key to blame and the message.
+fn check_window(i: usize, w: &WindowCfg, d: &TrialData) -> Result<(), (&'static str, String)> {
+    let n = d.time_s.len();
+    let (t0, t1) = (d.time_s[0], d.time_s[n - 1]);
+    let half = 0.5 * (t1 - t0) / (n - 1).max(1) as f64;
+    let which = format!(
+        "window {} (trial `{}`, {} to {} s)",
+        i + 1,
+        w.trial,
+        w.start_s,
+        w.end_s
+    );
+    if w.end_s > t1 + half {
+        return Err((
+            "end_s",
+            format!("{which} runs past the end of its recording ({t0} to {t1} s)"),
+        ));
+    }
+    if w.start_s < t0 - half {
+        return Err((
+            "start_s",
+            format!("{which} starts before its recording ({t0} to {t1} s)"),
+        ));
+    }
+    if w.kind == WindowKind::Steady && w.velocity == VelocityCfg::Zero {
+        let idx: Vec<usize> = (0..n)
+            .filter(|&k| d.time_s[k] >= w.start_s && d.time_s[k] <= w.end_s)
+            .collect();
+        let (lo, hi) = idx
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &k| {
+                (a.min(d.smooth_length_mm[k]), b.max(d.smooth_length_mm[k]))
+            });
+        let resid: Vec<f64> = idx
+            .iter()
+            .map(|&k| d.length_mm[k] - d.smooth_length_mm[k])
+            .collect();
+        let mean = resid.iter().sum::<f64>() / resid.len() as f64;
+        let sd = (resid.iter().map(|r| (r - mean) * (r - mean)).sum::<f64>() / resid.len() as f64)
+            .sqrt();
+        let limit = (5.0 * sd).max(0.05);
+        if hi - lo > limit {
+            return Err((
+                "velocity",
+                format!(
+                    "{which} declares velocity = \"zero\", but its length changes by {:.3} mm (the channel's noise: SD {sd:.3} mm): the window holds movement; keep it to the plateau, or use velocity = \"measured\"",
+                    hi - lo
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// An activation obtained by inverting the model on a trial's force.

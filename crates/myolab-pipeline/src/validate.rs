@@ -33,6 +33,135 @@ pub struct FitReport {
     pub residuals: usize,
     pub windows: Vec<WindowReport>,
     pub seconds: f64,
+    /// Why the fit cannot be trusted as it stands ([`fit_problems`]); empty for a sound fit.
+    pub problems: Vec<FitProblem>,
+}
+
+/// One reason not to trust a fit: a parameter the data do not determine (and what recording
+/// would), a pair that cannot be told apart, or no convergence.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FitProblem {
+    /// The parameter concerned, if one.
+    pub parameter: Option<String>,
+    pub problem: String,
+    /// The kind of recording that determines the parameter.
+    pub determined_by: Option<&'static str>,
+}
+
+impl std::fmt::Display for FitProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(p) = &self.parameter {
+            write!(f, "`{p}`: ")?;
+        }
+        write!(f, "{}", self.problem)?;
+        if let Some(d) = self.determined_by {
+            write!(f, "; it is determined by {d}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The recording that determines a two-element parameter (Perreault et al.'s staged
+/// estimation: passive, force-length, series elasticity, force-velocity).
+pub fn determined_by(parameter: &str) -> &'static str {
+    match parameter {
+        "f_max_n" => "an isometric tetanus near optimal length",
+        "l_opt_mm" | "fl_omega" | "fl_beta" | "fl_rho" | LENGTH_OFFSET_NAME => {
+            "isometric tetani at several lengths, on both sides of the force-length peak"
+        }
+        "v_max_lopt_per_s" | "fv_curvature" => {
+            "shortening at several known speeds under full activation (isovelocity ramps or quick releases)"
+        }
+        "fv_f_ecc" | "fv_ecc_slope_ratio" => "active lengthening at several known speeds",
+        "tendon_slack_mm" | "tendon_strain_at_fmax" | "tendon_k_toe" => {
+            "a quick release or quick stretch during a tetanus (series elasticity)"
+        }
+        "pe_scale" | "pe_shape" | "pe_slack_lopt" => {
+            "passive stretches to several lengths beyond the slack length"
+        }
+        "force_capacity_floor" => "the relaxed muscle's force during a stretch",
+        "pennation_deg" => "a measurement of fibre length or angle (force alone does not)",
+        _ => "a recording in which it changes the force",
+    }
+}
+
+const LENGTH_OFFSET_NAME: &str = myolab_fit::hill::LENGTH_OFFSET;
+
+/// Correlations at or beyond this magnitude mean two parameters cannot be told apart (JᵀJ
+/// is near-singular along their combination).
+pub const MAX_CORRELATION: f64 = 0.999;
+
+/// Why a fit cannot be trusted (issue 13, "honest fits"): not converged; a standard error
+/// that is NaN, zero or larger than the value itself (the data do not determine the
+/// parameter: a singular or near-singular JᵀJ); a pair correlated beyond
+/// [`MAX_CORRELATION`]; a value on its bound (within 1e-6 of the interval's width, or a
+/// positive parameter shrunk below 1e-6 of its start).
+pub fn fit_problems(
+    free: &[myolab_fit::hill::FreeParameter],
+    fit: &myolab_fit::Fit,
+) -> Vec<FitProblem> {
+    use myolab_fit::Bound;
+    let mut out = Vec::new();
+    if !fit.converged {
+        out.push(FitProblem {
+            parameter: None,
+            problem: format!(
+                "not converged ({} after {} iterations)",
+                fit.reason, fit.iterations
+            ),
+            determined_by: None,
+        });
+    }
+    for (k, f) in free.iter().enumerate() {
+        let (v, se) = (fit.params[k], fit.std_errors[k]);
+        let problem = if !(se.is_finite() && se > 0.0) {
+            Some(format!(
+                "standard error {se}: the data do not determine it (JᵀJ is singular)"
+            ))
+        } else if se > v.abs() {
+            Some(format!(
+                "{v:.6} ± {se:.4}: the standard error exceeds the value, the data do not determine it"
+            ))
+        } else {
+            let on_bound = match f.bound {
+                Bound::Interval(lo, hi) => {
+                    let tol = 1e-6 * (hi - lo);
+                    if v - lo <= tol {
+                        Some(lo)
+                    } else if hi - v <= tol {
+                        Some(hi)
+                    } else {
+                        None
+                    }
+                }
+                Bound::Positive if v <= 1e-6 * f.initial.abs() => Some(0.0),
+                _ => None,
+            };
+            on_bound.map(|b| format!("{v:.6} is on its bound {b}: the fit wants it beyond"))
+        };
+        if let Some(problem) = problem {
+            out.push(FitProblem {
+                parameter: Some(f.name.clone()),
+                problem,
+                determined_by: Some(determined_by(&f.name)),
+            });
+        }
+    }
+    for k in 0..free.len() {
+        for l in k + 1..free.len() {
+            let c = fit.correlation[k][l];
+            if c.abs() >= MAX_CORRELATION {
+                out.push(FitProblem {
+                    parameter: Some(format!("{} and {}", free[k].name, free[l].name)),
+                    problem: format!(
+                        "correlated {c:.4}: the data determine only a combination of the two"
+                    ),
+                    determined_by: Some(determined_by(&free[k].name)),
+                });
+            }
+        }
+    }
+    out
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -118,12 +247,25 @@ pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitte
             .map(|(window, rmse_n)| WindowReport { window, rmse_n })
             .collect(),
         seconds,
+        problems: fit_problems(&problem.free, &fit),
     };
     Ok(Fitted {
         model: TwoElement::new(params)?,
         length_offset_mm,
         report,
     })
+}
+
+impl Fitted {
+    /// The one rule for a poor fit: refused ([`Error::PoorFit`]) unless `accept_poor_fit`.
+    pub fn check(&self, accept_poor_fit: bool) -> Result<()> {
+        if self.report.problems.is_empty() || accept_poor_fit {
+            return Ok(());
+        }
+        Err(Error::PoorFit {
+            problems: self.report.problems.iter().map(|p| p.to_string()).collect(),
+        })
+    }
 }
 
 /// The text of the file `myolab fit` writes for `fitted` (fitted by the plan at
@@ -196,6 +338,15 @@ fn report_table(r: &FitReport) -> toml::Table {
         w.insert(x.window.clone(), num(x.rmse_n));
     }
     t.insert("window_rmse_n".into(), toml::Value::Table(w));
+    t.insert(
+        "problems".into(),
+        toml::Value::Array(
+            r.problems
+                .iter()
+                .map(|p| toml::Value::String(p.to_string()))
+                .collect(),
+        ),
+    );
     t
 }
 
@@ -355,6 +506,7 @@ pub fn validate(
     plan_path: &Path,
     data: &BTreeMap<String, TrialData>,
     source: ModelSource<'_>,
+    accept_poor_fit: bool,
 ) -> Result<ValidationRun> {
     if plan.predictions.is_empty() {
         return Err(Error::Plan("the plan has no [[predict]] tables"));
@@ -366,6 +518,7 @@ pub fn validate(
         }
         ModelSource::Plan if plan.fit.is_some() => {
             let f = fit_plan(plan, data)?;
+            f.check(accept_poor_fit)?;
             (
                 f.model.clone(),
                 f.length_offset_mm,
@@ -498,6 +651,7 @@ mod tests {
                 residuals: 10,
                 windows: vec![],
                 seconds: 0.0,
+                problems: vec![],
             },
         };
         let text = fitted_toml(&fitted, Path::new("plan.toml"));
