@@ -40,6 +40,7 @@ __all__ = [
     "validate",
     "screen",
     "sweep",
+    "study",
     "__version__",
 ]
 
@@ -279,3 +280,4 @@ def screen(
 
 
 from ._sweep import sweep  # noqa: E402
+from . import study  # noqa: E402

@@ -69,3 +69,8 @@ def screen(
     options_json: str,
 ) -> str:
     """`screen --json` as JSON text."""
+
+def study_bluemel(
+    out: str, config: Optional[str] = None, threads: Optional[int] = None
+) -> Tuple[str, str, List[str]]:
+    """(summary JSON, results-and-statistics JSON, warnings) of `study bluemel`."""

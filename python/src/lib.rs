@@ -279,6 +279,26 @@ fn screen(
     to_json(&report)
 }
 
+/// `study bluemel`: runs the study into `out` (resuming its store) and returns (summary JSON
+/// as `study bluemel --json`, results and statistics JSON as results.json holds them,
+/// warnings).
+#[pyfunction]
+#[pyo3(signature = (out, config=None, threads=None))]
+fn study_bluemel(
+    py: Python<'_>,
+    out: PathBuf,
+    config: Option<PathBuf>,
+    threads: Option<usize>,
+) -> PyResult<(String, String, Vec<String>)> {
+    let o = py
+        .allow_threads(|| {
+            myolab_pipeline::study::bluemel::run(config.as_deref(), &out, threads, true)
+        })
+        .map_err(input_error)?;
+    let full = serde_json::json!({ "results": o.results, "statistics": o.stats });
+    Ok((to_json(&o.summary)?, to_json(&full)?, o.warnings))
+}
+
 /// Benchmark support (`python/bench/bench_python.py`): the mean seconds of parsing and
 /// running the experiment in Rust alone, `repeats` times, with no Python objects made: the
 /// baseline of the Python call's overhead.
@@ -324,5 +344,6 @@ fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate_plan, m)?)?;
     m.add_function(wrap_pyfunction!(rust_simulate_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(screen, m)?)?;
+    m.add_function(wrap_pyfunction!(study_bluemel, m)?)?;
     Ok(())
 }

@@ -87,6 +87,10 @@ pub enum Error {
     Sim(#[from] SimError),
     #[error(transparent)]
     Fit(#[from] myolab_fit::FitError),
+    #[error(transparent)]
+    Study(#[from] myolab_study::StudyError),
+    #[error(transparent)]
+    Stats(#[from] myolab_stats::StatsError),
     /// An error of a run set up by the file `path` (which the message did not name).
     #[error("{}: {inner}", path.display())]
     In { path: PathBuf, inner: Box<Error> },

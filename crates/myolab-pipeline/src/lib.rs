@@ -7,7 +7,8 @@
 //! figures, or Python objects). No front end computes a result of its own.
 //!
 //! Layering: `myolab-core` (mathematics) → `myolab-io` (readers) → `myolab-fit` (fitting) →
-//! this crate; it prints nothing and writes no files.
+//! `myolab-study` (the runner) → this crate, with `myolab-stats` and `myolab-report` beside. It
+//! prints nothing; it writes only the output folders of the studies it is asked to run.
 
 pub mod catalogue;
 pub mod error;
@@ -17,6 +18,7 @@ pub mod plan;
 pub mod recording;
 pub mod run;
 pub mod screen;
+pub mod study;
 pub mod text;
 pub mod validate;
 
