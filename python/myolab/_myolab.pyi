@@ -74,3 +74,8 @@ def study_bluemel(
     out: str, config: Optional[str] = None, threads: Optional[int] = None
 ) -> Tuple[str, str, List[str]]:
     """(summary JSON, results-and-statistics JSON, warnings) of `study bluemel`."""
+
+def study_perreault(
+    out: str, config: Optional[str] = None, threads: Optional[int] = None
+) -> Tuple[str, str, List[str]]:
+    """(summary JSON, results JSON, warnings) of `study perreault`."""

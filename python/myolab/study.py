@@ -15,7 +15,7 @@ from typing import Any, Dict, Optional
 from . import _myolab
 from . import _warn
 
-__all__ = ["bluemel"]
+__all__ = ["bluemel", "perreault"]
 
 
 def bluemel(out, config=None, *, threads: Optional[int] = None) -> Dict[str, Any]:
@@ -33,3 +33,17 @@ def bluemel(out, config=None, *, threads: Optional[int] = None) -> Dict[str, Any
     out_dict = {"summary": json.loads(summary)}
     out_dict.update(json.loads(full))
     return out_dict
+
+
+def perreault(out, config=None, *, threads: Optional[int] = None) -> Dict[str, Any]:
+    """Perreault, Heckman & Sandercock: the Hill model's error on a Huxley virtual muscle by
+    stimulation rate, perturbation amplitude and bandwidth, natural activation and screening,
+    as ``myolab study perreault``. ``config``: seed, perturbation_seed, threshold_percent,
+    [muscle] overrides. Returns ``{"summary": …, "results": …}``: the summary ``study
+    perreault --json`` prints, and the contents of results.json.
+    """
+    summary, results, warnings = _myolab.study_perreault(
+        os.fspath(out), None if config is None else os.fspath(config), threads
+    )
+    _warn(warnings)
+    return {"summary": json.loads(summary), "results": json.loads(results)}

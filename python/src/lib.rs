@@ -299,6 +299,23 @@ fn study_bluemel(
     Ok((to_json(&o.summary)?, to_json(&full)?, o.warnings))
 }
 
+/// `study perreault`: as [`study_bluemel`], for the Perreault study.
+#[pyfunction]
+#[pyo3(signature = (out, config=None, threads=None))]
+fn study_perreault(
+    py: Python<'_>,
+    out: PathBuf,
+    config: Option<PathBuf>,
+    threads: Option<usize>,
+) -> PyResult<(String, String, Vec<String>)> {
+    let o = py
+        .allow_threads(|| {
+            myolab_pipeline::study::perreault::run(config.as_deref(), &out, threads, true)
+        })
+        .map_err(input_error)?;
+    Ok((to_json(&o.summary)?, to_json(&o.results)?, o.warnings))
+}
+
 /// Benchmark support (`python/bench/bench_python.py`): the mean seconds of parsing and
 /// running the experiment in Rust alone, `repeats` times, with no Python objects made: the
 /// baseline of the Python call's overhead.
@@ -345,5 +362,6 @@ fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rust_simulate_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(screen, m)?)?;
     m.add_function(wrap_pyfunction!(study_bluemel, m)?)?;
+    m.add_function(wrap_pyfunction!(study_perreault, m)?)?;
     Ok(())
 }

@@ -21,3 +21,12 @@ def test_bluemel_equals_the_cli_and_resumes(tmp_path):
     assert again["summary"]["tasks_run"] == 0
     assert again["summary"]["tasks_loaded"] == py["summary"]["tasks_run"]
     assert again["results"] == py["results"]
+
+
+def test_perreault_equals_the_cli(tmp_path):
+    cli = cli_json("study", "perreault", "--out", tmp_path / "cli")
+    py = myolab.study.perreault(tmp_path / "py")
+    strip = lambda d: {k: v for k, v in d.items() if k not in VOLATILE}
+    assert strip(py["summary"]) == strip(cli)
+    on_disk = json.loads((tmp_path / "cli" / "results.json").read_text())
+    assert py["results"] == on_disk

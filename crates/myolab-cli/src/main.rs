@@ -326,20 +326,6 @@ pub fn locate_error(path: &Path, text: &str, e: anyhow::Error) -> anyhow::Error 
     }
 }
 
-/// Claim a study's output folder (manifest and lock, `myolab_study::StudyFolder`) and tell
-/// the user what the claim found.
-pub fn study_folder(
-    out: &Path,
-    study: &str,
-    resolved: &serde_json::Value,
-) -> Result<myolab_study::StudyFolder> {
-    let folder = myolab_study::StudyFolder::claim(out, study, resolved)?;
-    for w in &folder.warnings {
-        eprintln!("warning: {w}");
-    }
-    Ok(folder)
-}
-
 fn simulate_cmd(
     path: &Path,
     out: &Path,

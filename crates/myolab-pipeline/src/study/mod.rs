@@ -2,3 +2,4 @@
 //! the folder of results, tables and figures each writes.
 
 pub mod bluemel;
+pub mod perreault;
