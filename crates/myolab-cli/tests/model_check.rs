@@ -126,7 +126,8 @@ fn item3_the_study_reads_the_virtual_truth_either_way_and_refuses_the_key_elsewh
     );
     let err = study_fails(&cfg);
     assert!(
-        err.contains("virtual_mass_reading: applies to the virtual population only"),
+        // located at its line, as every configuration error
+        err.contains("cfg.toml:1: `virtual_mass_reading`: applies to the virtual population only"),
         "{err}"
     );
     let cfg = write(dir.path(), "bad.toml", "virtual_mass_reading = \"kg\"\n");
