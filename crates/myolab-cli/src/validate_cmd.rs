@@ -95,7 +95,7 @@ pub fn fit_cmd(
             eprintln!("warning: {w}");
         }
         let fitted = pipeline::fit_plan(&plan, &data)?;
-        if fitted.check(accept_poor_fit).is_err() {
+        if let Err(refused) = fitted.check(accept_poor_fit) {
             // the user sees what was fitted before the refusal
             if json {
                 println!(
@@ -105,8 +105,8 @@ pub fn fit_cmd(
             } else {
                 print_report(&fitted.report);
             }
+            return Err(refused);
         }
-        fitted.check(accept_poor_fit)?;
         let mut figures = Vec::new();
         if plot_dir.is_some() {
             let mut drawn = std::collections::BTreeSet::new();

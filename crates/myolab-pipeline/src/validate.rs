@@ -66,7 +66,7 @@ impl std::fmt::Display for FitProblem {
 pub fn determined_by(parameter: &str) -> &'static str {
     match parameter {
         "f_max_n" => "an isometric tetanus near optimal length",
-        "l_opt_mm" | "fl_omega" | "fl_beta" | "fl_rho" | LENGTH_OFFSET_NAME => {
+        "l_opt_mm" | "fl_omega" | "fl_beta" | "fl_rho" | myolab_fit::hill::LENGTH_OFFSET => {
             "isometric tetani at several lengths, on both sides of the force-length peak"
         }
         "v_max_lopt_per_s" | "fv_curvature" => {
@@ -84,8 +84,6 @@ pub fn determined_by(parameter: &str) -> &'static str {
         _ => "a recording in which it changes the force",
     }
 }
-
-const LENGTH_OFFSET_NAME: &str = myolab_fit::hill::LENGTH_OFFSET;
 
 /// Correlations at or beyond this magnitude mean two parameters cannot be told apart (JᵀJ
 /// is near-singular along their combination).
