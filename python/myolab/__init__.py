@@ -39,6 +39,8 @@ __all__ = [
     "fit",
     "validate",
     "screen",
+    "characterize",
+    "predict",
     "sweep",
     "study",
     "__version__",
@@ -277,6 +279,78 @@ def screen(
             _options(None, columns, units, gear_ratio, invert_position),
         )
     )
+
+
+def _paths(recordings: Union[PathLike, Sequence[PathLike]]) -> List[str]:
+    if isinstance(recordings, (str, os.PathLike)):
+        return [os.fspath(recordings)]
+    return [os.fspath(r) for r in recordings]
+
+
+def characterize(
+    recordings: Union[PathLike, Sequence[PathLike]],
+    *,
+    preset: str = "cat_soleus",
+    activation: str = "first_order",
+    length_offset_mm: Optional[float] = None,
+    accept_poor_fit: bool = False,
+    columns: Optional[Mapping[str, str]] = None,
+    units: Optional[Mapping[str, str]] = None,
+    gear_ratio: Optional[float] = None,
+    invert_position: bool = False,
+) -> Dict[str, Any]:
+    """Characterize a muscle from its own recordings, as ``myolab characterize``
+    (docs/characterize.md): each recording recognised (twitch, tetanus, work loop, ramp,
+    passive), the two-element model and the stimulus-driven ``activation`` (``"first_order"``
+    or ``"low_pass"``) fitted in stages, then jointly.
+
+    Returns the dict ``characterize --json`` prints (``fit`` with estimates, standard errors
+    and correlation; ``stages``; ``recordings`` with their kinds and errors;
+    ``determined_by``; ``assumed``; ``warnings``) plus ``toml``: the muscle file's text, which
+    :func:`predict` loads once saved. A fit with problems raises :class:`InputError` naming
+    them, unless ``accept_poor_fit``."""
+    out, text, warnings = _myolab.characterize(
+        _paths(recordings),
+        _options(None, columns, units, gear_ratio, invert_position),
+        preset,
+        activation,
+        None if length_offset_mm is None else float(length_offset_mm),
+        accept_poor_fit,
+    )
+    _warn(warnings)
+    result = json.loads(out)
+    result["toml"] = text
+    return result
+
+
+def predict(
+    muscle: PathLike,
+    recordings: Union[PathLike, Sequence[PathLike]],
+    *,
+    columns: Optional[Mapping[str, str]] = None,
+    units: Optional[Mapping[str, str]] = None,
+    gear_ratio: Optional[float] = None,
+    invert_position: bool = False,
+) -> Dict[str, Any]:
+    """Predict recordings with a characterized muscle (a file written by
+    ``myolab characterize`` or :func:`characterize`'s ``toml``), each driven by its own length
+    and stimulus, as ``myolab predict``.
+
+    Returns the dict ``predict --json`` prints (``recordings``: ``file``, ``kind``,
+    ``percent_rms``, ``nrmsd``, ``rmse``, …) with, per recording, ``trace``: ``time_s``,
+    ``length_mm``, ``measured_above_rest_N``, ``predicted_above_rest_N`` and ``activation``
+    arrays (the columns of ``predict --out``'s CSV)."""
+    out, traces, warnings = _myolab.predict(
+        os.fspath(muscle),
+        _paths(recordings),
+        _options(None, columns, units, gear_ratio, invert_position),
+    )
+    _warn(warnings)
+    result = json.loads(out)
+    names = ("time_s", "length_mm", "measured_above_rest_N", "predicted_above_rest_N", "activation")
+    for rec, arrays in zip(result["recordings"], traces):
+        rec["trace"] = dict(zip(names, arrays))
+    return result
 
 
 from ._sweep import sweep  # noqa: E402

@@ -70,6 +70,22 @@ def screen(
 ) -> str:
     """`screen --json` as JSON text."""
 
+def characterize(
+    recordings: List[str],
+    options_json: str,
+    preset: str,
+    activation: str,
+    length_offset_mm: Optional[float] = None,
+    accept_poor_fit: bool = False,
+) -> Tuple[str, str, List[str]]:
+    """(`characterize --json` as JSON text, the muscle file's text, warnings)."""
+
+def predict(
+    muscle: str, recordings: List[str], options_json: str
+) -> Tuple[str, List[List[npt.NDArray[np.float64]]], List[str]]:
+    """(`predict --json` as JSON text, per recording the arrays time, length, measured and
+    predicted force above rest, activation; warnings)."""
+
 def study_bluemel(
     out: str, config: Optional[str] = None, threads: Optional[int] = None
 ) -> Tuple[str, str, List[str]]:

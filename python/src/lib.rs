@@ -316,6 +316,99 @@ fn study_perreault(
     Ok((to_json(&o.summary)?, to_json(&o.results)?, o.warnings))
 }
 
+/// `characterize`: returns (the object `characterize --json` prints, the muscle file's text,
+/// warnings). A poor fit raises unless `accept_poor_fit`.
+#[pyfunction]
+#[pyo3(signature = (recordings, options_json, preset, activation, length_offset_mm=None, accept_poor_fit=false))]
+fn characterize(
+    py: Python<'_>,
+    recordings: Vec<PathBuf>,
+    options_json: &str,
+    preset: String,
+    activation: &str,
+    length_offset_mm: Option<f64>,
+    accept_poor_fit: bool,
+) -> PyResult<(String, String, Vec<String>)> {
+    use myolab_pipeline::characterize::{characterize, Dynamics, Options};
+    let map = column_map(options_json)?;
+    let dynamics = Dynamics::parse(activation).ok_or_else(|| {
+        input_error(format!(
+            "activation `{activation}`: expected first_order or low_pass"
+        ))
+    })?;
+    let c = py
+        .allow_threads(|| -> myolab_pipeline::Result<_> {
+            let recs = myolab_pipeline::muscle::read_all(&recordings, &map)?;
+            let c = characterize(
+                &recs,
+                &Options {
+                    preset,
+                    dynamics,
+                    length_offset_mm,
+                    max_iterations: None,
+                },
+            )?;
+            c.check(accept_poor_fit)?;
+            Ok(c)
+        })
+        .map_err(input_error)?;
+    Ok((
+        to_json(&c.to_json())?,
+        c.muscle_file_text(&recordings),
+        c.warnings.clone(),
+    ))
+}
+
+type PredictOut<'py> = (String, Vec<Vec<Bound<'py, PyArray1<f64>>>>, Vec<String>);
+
+/// `predict`: returns (the object `predict --json` prints, per recording the arrays time (s),
+/// length (mm), measured and predicted force above rest (N), activation; warnings).
+#[pyfunction]
+fn predict<'py>(
+    py: Python<'py>,
+    muscle: PathBuf,
+    recordings: Vec<PathBuf>,
+    options_json: &str,
+) -> PyResult<PredictOut<'py>> {
+    use myolab_pipeline::muscle;
+    let map = column_map(options_json)?;
+    let (results, warnings) = py
+        .allow_threads(|| -> myolab_pipeline::Result<_> {
+            let m = muscle::load_muscle(&muscle)?;
+            let recs = muscle::read_all(&recordings, &map)?;
+            let mut warnings = Vec::new();
+            let mut results = Vec::new();
+            for r in &recs {
+                for w in &r.warnings {
+                    warnings.push(format!("{}: {w}", r.path.display()));
+                }
+                results.push(muscle::predict(&m, r)?);
+            }
+            Ok((results, warnings))
+        })
+        .map_err(input_error)?;
+    let traces = results
+        .iter()
+        .map(|p| {
+            arrays(
+                py,
+                &[
+                    p.time_s.clone(),
+                    p.length_mm.clone(),
+                    p.measured_n.clone(),
+                    p.predicted_n.clone(),
+                    p.activation.clone(),
+                ],
+            )
+        })
+        .collect();
+    Ok((
+        to_json(&muscle::predictions_json(&muscle, &results))?,
+        traces,
+        warnings,
+    ))
+}
+
 /// Benchmark support (`python/bench/bench_python.py`): the mean seconds of parsing and
 /// running the experiment in Rust alone, `repeats` times, with no Python objects made: the
 /// baseline of the Python call's overhead.
@@ -361,6 +454,8 @@ fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate_plan, m)?)?;
     m.add_function(wrap_pyfunction!(rust_simulate_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(screen, m)?)?;
+    m.add_function(wrap_pyfunction!(characterize, m)?)?;
+    m.add_function(wrap_pyfunction!(predict, m)?)?;
     m.add_function(wrap_pyfunction!(study_bluemel, m)?)?;
     m.add_function(wrap_pyfunction!(study_perreault, m)?)?;
     Ok(())

@@ -2,6 +2,7 @@
 
 mod analyze_cmd;
 mod bluemel_cmd;
+mod characterize_cmd;
 mod demo;
 mod models_cmd;
 mod osim_cmd;
@@ -104,6 +105,58 @@ enum Command {
         /// Validate with the plan's fit even when it has problems (see `fit`).
         #[arg(long)]
         accept_poor_fit: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Characterize a muscle from its own recordings: recognise each (twitch, tetanus, work
+    /// loop, ramp, passive stretch), fit the two-element model and its activation from the
+    /// stimulus in stages, then jointly; write the muscle file.
+    Characterize {
+        /// Recordings with length, force and a stimulus channel or protocol.
+        #[arg(required = true)]
+        recordings: Vec<PathBuf>,
+        /// Muscle file (TOML: [model], length_offset_mm, [activation], [fit], [characterize]).
+        #[arg(long)]
+        out: PathBuf,
+        /// Preset the fit starts from and keeps where the recordings say nothing.
+        #[arg(long, default_value = "cat_soleus")]
+        preset: String,
+        /// Model kind (two_element).
+        #[arg(long, default_value = "two_element")]
+        model: String,
+        /// Activation dynamics from the stimulus: first_order or low_pass.
+        #[arg(long, default_value = "first_order")]
+        activation: String,
+        /// Muscle-tendon length (mm) at the recordings' zero of length (default: the first
+        /// isometric recording's rest length puts the fibre at l_opt).
+        #[arg(long)]
+        length_offset_mm: Option<f64>,
+        #[command(flatten)]
+        select: recordings_cmd::Columns,
+        /// Write a figure per recording (recorded and fitted force) into this folder.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Write the muscle file even when the fit has problems (see `fit`).
+        #[arg(long)]
+        accept_poor_fit: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Predict recordings with a characterized muscle, driven by each recording's own length
+    /// and stimulus, and score the force (percent RMS, NRMSD, RMSE).
+    Predict {
+        /// Muscle file written by `myolab characterize`.
+        muscle: PathBuf,
+        #[arg(required = true)]
+        recordings: Vec<PathBuf>,
+        /// Output folder: a trace CSV per recording and predictions.json (and figures with --plot).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        select: recordings_cmd::Columns,
+        /// Write a figure per recording into --out.
+        #[arg(long)]
+        plot: bool,
         #[arg(long)]
         json: bool,
     },
@@ -267,6 +320,39 @@ fn dispatch(cli: Cli) -> Result<()> {
             accept_poor_fit,
             json,
         } => validate_cmd::validate_cmd(&plan, &out, model.as_deref(), json, accept_poor_fit),
+        Command::Characterize {
+            recordings,
+            out,
+            preset,
+            model,
+            activation,
+            length_offset_mm,
+            select,
+            plot,
+            accept_poor_fit,
+            json,
+        } => characterize_cmd::characterize_cmd(
+            &recordings,
+            &out,
+            &preset,
+            &model,
+            &activation,
+            length_offset_mm,
+            &select,
+            plot.as_deref(),
+            accept_poor_fit,
+            json,
+        ),
+        Command::Predict {
+            muscle,
+            recordings,
+            out,
+            select,
+            plot,
+            json,
+        } => {
+            characterize_cmd::predict_cmd(&muscle, &recordings, out.as_deref(), &select, plot, json)
+        }
         Command::Screen {
             references,
             trial,

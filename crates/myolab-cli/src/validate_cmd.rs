@@ -9,7 +9,7 @@ use myolab_pipeline::validate::{
     self as pipeline, file_stem, fitted_curve, fitted_toml, load_plan, trial_title, FitReport,
     ModelSource, Validation,
 };
-use myolab_report::{Figure, Panel, Series};
+use myolab_report::Figure;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -172,36 +172,20 @@ fn trial_figure(
     act: Option<&[f64]>,
     shaded: &[(String, f64, f64)],
 ) -> Figure {
-    let t = d.time_s.clone();
-    let err: Vec<f64> = pred.iter().zip(&d.force_n).map(|(p, m)| p - m).collect();
-    let mut fig = Figure::new(title, "time (s)")
-        .with(
-            Panel::new("force (N)")
-                .with(Series::new("measured", t.clone(), d.force_n.clone()).color("#444444"))
-                .with(
-                    Series::new("Hill model", t.clone(), pred.to_vec())
-                        .color("#D55E00")
-                        .width(1.8),
-                ),
-        )
-        .with(
-            Panel::new("model − measured (N)")
-                .with(Series::new("error", t.clone(), err).color("#CC79A7")),
-        )
-        .with(
-            Panel::new("length change (mm)")
-                .with(Series::new("length", t.clone(), d.length_mm.clone()).color("#0072B2")),
-        );
-    if let Some(a) = act.filter(|a| a.iter().any(|&x| x != 0.0)) {
-        fig = fig.with(
-            Panel::new("activation (0-1)")
-                .with(Series::new("activation", t, a.to_vec()).color("#009E73")),
-        );
+    crate::plot::Prediction {
+        title,
+        time_s: &d.time_s,
+        force_axis: "force (N)",
+        measured: &d.force_n,
+        model: "Hill model",
+        predicted: pred,
+        length_axis: "length change (mm)",
+        length_mm: &d.length_mm,
+        activation: act,
+        stimuli: &[],
+        shaded,
     }
-    for (label, a, b) in shaded {
-        fig = fig.shade(label.clone(), *a, *b);
-    }
-    fig
+    .figure()
 }
 
 pub fn validate_cmd(

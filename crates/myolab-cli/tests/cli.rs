@@ -140,13 +140,14 @@ fn models_lists_the_seed_and_peer_models_with_sources() {
             "two_element",
             "four_element",
             "four_element_massless",
+            "stimulus_activation",
             "Thelen2003Muscle",
             "Millard2012EquilibriumMuscle",
             "DeGrooteFregly2016Muscle"
         ]
     );
     // OpenSim's defaults, as its Python package reports them (Thelen's τ_deact is 0.05 s)
-    let thelen = &v.as_array().unwrap()[3]["parameters"];
+    let thelen = &v.as_array().unwrap()[4]["parameters"];
     let tau = thelen
         .as_array()
         .unwrap()

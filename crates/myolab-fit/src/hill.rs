@@ -20,7 +20,7 @@
 //! `weight · (F_model − F_measured)` in newtons.
 
 use crate::{levenberg_marquardt, Bound, Fit, FitError, Options, Residuals};
-use myolab_core::activation::ActivationSignal;
+use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::boundary::Boundary;
 use myolab_core::integrate::Rk4;
 use myolab_core::model::{TwoElement, TwoElementParams};
@@ -42,11 +42,21 @@ pub struct SteadyWindow {
     pub weight: f64,
 }
 
+/// What drives a trace window's activation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TraceActivation {
+    /// A constant activation throughout the window.
+    Constant(f64),
+    /// The recording's stimuli (s, on the recording's clock, none before the window's start)
+    /// through the problem's [`HillFit::stimulus_activation`].
+    Stimuli(Vec<f64>),
+}
+
 /// Samples compared with a simulation through the window.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TraceWindow {
     pub name: String,
-    pub activation: f64,
+    pub activation: TraceActivation,
     /// Sample times (s), recorded length (mm, before the offset) and force (N).
     pub times_s: Vec<f64>,
     pub lengths_mm: Vec<f64>,
@@ -54,6 +64,11 @@ pub struct TraceWindow {
     pub weight: f64,
     /// RK4 step (s).
     pub step_s: f64,
+    /// Compare force above rest: with `rest_samples = n > 0`, the model's force minus its
+    /// mean over the window's first `n` samples, against `forces_n`, which the caller gives
+    /// as force minus the recording's mean over the same samples. For muscles whose passive
+    /// force the model does not carry (a lever's preload); 0 compares absolute forces.
+    pub rest_samples: usize,
 }
 
 /// A parameter to fit.
@@ -69,6 +84,9 @@ pub struct FreeParameter {
 pub struct HillFit {
     pub base: TwoElementParams,
     pub length_offset_mm: f64,
+    /// The activation of windows driven by [`TraceActivation::Stimuli`]; its parameters
+    /// ([`StimulusActivation::names`]) can be free.
+    pub stimulus_activation: Option<StimulusActivation>,
     pub free: Vec<FreeParameter>,
     pub steady: Vec<SteadyWindow>,
     pub trace: Vec<TraceWindow>,
@@ -79,6 +97,7 @@ pub struct HillFit {
 pub struct HillFitted {
     pub params: TwoElementParams,
     pub length_offset_mm: f64,
+    pub stimulus_activation: Option<StimulusActivation>,
     pub fit: Fit,
     /// RMS residual (N) per window, in the order steady windows then trace windows.
     pub window_rmse_n: Vec<(String, f64)>,
@@ -90,30 +109,33 @@ impl HillFit {
         name == LENGTH_OFFSET || TwoElementParams::NAMES.contains(&name)
     }
 
-    /// The model and offset at parameter vector `p` (in the order of `free`).
-    pub fn apply(&self, p: &[f64]) -> Result<(TwoElement, f64), String> {
+    /// The model, offset and stimulus activation at parameter vector `p` (in the order of
+    /// `free`).
+    pub fn apply(&self, p: &[f64]) -> Result<Applied, String> {
         let mut params = self.base;
         let mut offset = self.length_offset_mm;
+        let mut act = self.stimulus_activation;
         for (f, &v) in self.free.iter().zip(p) {
             if f.name == LENGTH_OFFSET {
                 offset = v;
+            } else if let Some(a) = act.as_ref().and_then(|a| a.with(&f.name, v)) {
+                act = Some(a.map_err(|e| e.to_string())?);
             } else {
                 *params
                     .field_mut(&f.name)
                     .ok_or_else(|| format!("unknown parameter `{}`", f.name))? = v;
             }
         }
-        TwoElement::new(params)
-            .map(|m| (m, offset))
-            .map_err(|e| e.to_string())
+        let model = TwoElement::new(params).map_err(|e| e.to_string())?;
+        Ok(Applied {
+            model,
+            offset_mm: offset,
+            activation: act,
+        })
     }
 
-    fn window_residuals(
-        &self,
-        m: &TwoElement,
-        offset: f64,
-        mut out: impl FnMut(f64),
-    ) -> Result<(), String> {
+    fn window_residuals(&self, a: &Applied, mut out: impl FnMut(f64)) -> Result<(), String> {
+        let (m, offset) = (&a.model, a.offset_mm);
         for w in &self.steady {
             for i in 0..w.forces_n.len() {
                 let (_, f) = m
@@ -127,7 +149,7 @@ impl HillFit {
             }
         }
         for w in &self.trace {
-            let f = simulate_trace(m, offset, w)?;
+            let f = simulate_trace(m, offset, a.activation.as_ref(), w)?;
             for (fm, fd) in f.iter().zip(&w.forces_n) {
                 out(w.weight * (fm - fd));
             }
@@ -140,10 +162,10 @@ impl HillFit {
         let initial: Vec<f64> = self.free.iter().map(|f| f.initial).collect();
         let bounds: Vec<Bound> = self.free.iter().map(|f| f.bound).collect();
         let fit = levenberg_marquardt(self, &initial, &bounds, opts)?;
-        let (m, offset) = self.apply(&fit.params).map_err(FitError::Initial)?;
+        let applied = self.apply(&fit.params).map_err(FitError::Initial)?;
         let mut window_rmse_n = Vec::new();
         let mut r = Vec::new();
-        self.window_residuals(&m, offset, |v| r.push(v))
+        self.window_residuals(&applied, |v| r.push(v))
             .map_err(FitError::Initial)?;
         let mut k = 0;
         let names = self
@@ -161,8 +183,9 @@ impl HillFit {
             k += n;
         }
         Ok(HillFitted {
-            params: *m.params(),
-            length_offset_mm: offset,
+            params: *applied.model.params(),
+            length_offset_mm: applied.offset_mm,
+            stimulus_activation: applied.activation,
             fit,
             window_rmse_n,
         })
@@ -176,25 +199,66 @@ impl Residuals for HillFit {
     }
 
     fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String> {
-        let (m, offset) = self.apply(p)?;
+        let applied = self.apply(p)?;
         let mut k = 0;
-        self.window_residuals(&m, offset, |v| {
+        self.window_residuals(&applied, |v| {
             r[k] = v;
             k += 1;
         })
     }
 }
 
+/// The model, length offset and stimulus activation at one parameter vector.
+#[derive(Debug, Clone)]
+pub struct Applied {
+    pub model: TwoElement,
+    pub offset_mm: f64,
+    pub activation: Option<StimulusActivation>,
+}
+
 /// The model's force at the window's sample times, integrated with RK4 under the recorded
-/// length (linearly interpolated) from the equilibrium at the first sample.
-pub fn simulate_trace(m: &TwoElement, offset: f64, w: &TraceWindow) -> Result<Vec<f64>, String> {
+/// length (linearly interpolated) from the equilibrium at the first sample; with
+/// `rest_samples`, minus the mean force over the first `rest_samples` samples.
+pub fn simulate_trace(
+    m: &TwoElement,
+    offset: f64,
+    stimulus_activation: Option<&StimulusActivation>,
+    w: &TraceWindow,
+) -> Result<Vec<f64>, String> {
     let t0 = w.times_s[0];
     let times: Vec<f64> = w.times_s.iter().map(|t| t - t0).collect();
     let duration = *times.last().expect("windows are not empty");
-    let act = ActivationSignal::prescribed(vec![0.0, duration.max(1e-9)], vec![w.activation; 2])
-        .map_err(|e| e.to_string())?;
+    let act = match &w.activation {
+        TraceActivation::Constant(a) => {
+            ActivationSignal::prescribed(vec![0.0, duration.max(1e-9)], vec![*a; 2])
+                .map_err(|e| e.to_string())?
+        }
+        TraceActivation::Stimuli(times_s) => {
+            let sa = stimulus_activation.ok_or_else(|| {
+                format!(
+                    "{}: the window is driven by stimuli but the problem has no stimulus activation",
+                    w.name
+                )
+            })?;
+            if let Some(t) = times_s.iter().find(|&&t| t < t0) {
+                return Err(format!(
+                    "{}: stimulus at {t} s precedes the window's start at {t0} s (a stimulus-driven window starts at rest)",
+                    w.name
+                ));
+            }
+            let rel: Vec<f64> = times_s.iter().map(|t| t - t0).collect();
+            sa.signal(&rel).map_err(|e| format!("{}: {e}", w.name))?
+        }
+    };
     let lengths: Vec<f64> = w.lengths_mm.iter().map(|l| offset + l).collect();
-    force_at_samples(m, &times, &lengths, &act, w.step_s).map_err(|e| format!("{}: {e}", w.name))
+    let mut f = force_at_samples(m, &times, &lengths, &act, w.step_s)
+        .map_err(|e| format!("{}: {e}", w.name))?;
+    if w.rest_samples > 0 {
+        let n = w.rest_samples.min(f.len());
+        let f0 = f[..n].iter().sum::<f64>() / n as f64;
+        f.iter_mut().for_each(|v| *v -= f0);
+    }
+    Ok(f)
 }
 
 /// The model's force (N) at sample times `times_s` (starting at 0) under the muscle-tendon

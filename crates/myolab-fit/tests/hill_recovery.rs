@@ -10,7 +10,9 @@ use myolab_core::integrate::Rk4;
 use myolab_core::model::{presets, TwoElement, TwoElementParams};
 use myolab_core::signal::LengthProgram;
 use myolab_core::simulate::{simulate, Protocol};
-use myolab_fit::hill::{FreeParameter, HillFit, SteadyWindow, TraceWindow, LENGTH_OFFSET};
+use myolab_fit::hill::{
+    FreeParameter, HillFit, SteadyWindow, TraceActivation, TraceWindow, LENGTH_OFFSET,
+};
 use myolab_fit::{Bound, Options};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -87,12 +89,13 @@ fn tetanic_trace(name: &str, r: &Rec, from_s: f64) -> TraceWindow {
     let k: Vec<usize> = (0..r.t.len()).filter(|&i| r.t[i] >= from_s).collect();
     TraceWindow {
         name: name.into(),
-        activation: 1.0,
+        activation: TraceActivation::Constant(1.0),
         times_s: k.iter().map(|&i| r.t[i]).collect(),
         lengths_mm: k.iter().map(|&i| r.l[i]).collect(),
         forces_n: k.iter().map(|&i| r.f[i]).collect(),
         weight: 1.0,
         step_s: 1e-4,
+        rest_samples: 0,
     }
 }
 
@@ -154,6 +157,7 @@ fn force_length_from_isometric_plateaus() {
         let problem = HillFit {
             base,
             length_offset_mm: 65.0,
+            stimulus_activation: None,
             free: vec![
                 free("f_max_n", Bound::Positive, 25.0),
                 free("fl_omega", Bound::Interval(0.3, 3.0), 1.26),
@@ -180,6 +184,7 @@ fn passive_force_length_from_a_slow_stretch() {
         let problem = HillFit {
             base: p,
             length_offset_mm: OFFSET,
+            stimulus_activation: None,
             free: vec![
                 free("pe_scale", Bound::Positive, 0.1),
                 free("pe_shape", Bound::Positive, 4.0),
@@ -210,6 +215,7 @@ fn series_elasticity_from_quick_releases() {
         let problem = HillFit {
             base,
             length_offset_mm: OFFSET,
+            stimulus_activation: None,
             free: vec![free(
                 "tendon_strain_at_fmax",
                 Bound::Interval(0.005, 0.2),
@@ -246,6 +252,7 @@ fn force_velocity_from_ramp_contractions() {
         let problem = HillFit {
             base,
             length_offset_mm: OFFSET,
+            stimulus_activation: None,
             free: vec![
                 free("v_max_lopt_per_s", Bound::Positive, 5.0),
                 free("fv_curvature", Bound::Positive, 0.3),

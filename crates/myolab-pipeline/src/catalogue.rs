@@ -110,6 +110,14 @@ pub fn models() -> Vec<ModelDoc> {
             parameters: FourElement::parameter_info().into_iter().map(Into::into).collect(),
         },
         ModelDoc {
+            kind: "stimulus_activation",
+            summary: "activation from a recording's own stimulus times: a pulse of the active-state width per stimulus, delayed by the EMD, through first-order (τ_act, τ_deact) or low-pass (τ) dynamics with gain 1; the activation of `myolab characterize` and `myolab predict`",
+            source: "Zajac 1989 (first-order activation); Blümel et al. 2012 eqs. 3-4 (pulse raster, low-pass); myolab's parameterisation, docs/characterize.md",
+            state: "activation (solved exactly, piecewise exponential)",
+            presets: vec![],
+            parameters: myolab_core::activation::StimulusActivation::parameter_info().into_iter().map(Into::into).collect(),
+        },
+        ModelDoc {
             kind: "Thelen2003Muscle",
             summary: "OpenSim's Thelen 2003 muscle, elastic tendon, fixed-width pennation; SI units; `myolab osim` simulates it from an .osim file",
             source: "Thelen 2003, J Biomech Eng 125:70; OpenSim 4.6 (equal to its outputs, tests/opensim_thelen_parity.rs)",

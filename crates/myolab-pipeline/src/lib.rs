@@ -11,9 +11,11 @@
 //! prints nothing; it writes only the output folders of the studies it is asked to run.
 
 pub mod catalogue;
+pub mod characterize;
 pub mod error;
 pub mod experiment;
 mod locate;
+pub mod muscle;
 pub mod plan;
 pub mod recording;
 pub mod run;

@@ -18,7 +18,8 @@ use myolab_core::model::two_element::Inversion;
 use myolab_core::model::{TwoElement, TwoElementParams};
 use myolab_core::signal::smooth::savitzky_golay;
 use myolab_fit::hill::{
-    force_at_samples, FreeParameter, HillFit, SteadyWindow, TraceWindow, LENGTH_OFFSET,
+    force_at_samples, FreeParameter, HillFit, SteadyWindow, TraceActivation, TraceWindow,
+    LENGTH_OFFSET,
 };
 use myolab_fit::Bound;
 use myolab_io::csv_source::ColumnMap;
@@ -491,18 +492,20 @@ impl Plan {
                 }),
                 WindowKind::Trace => trace.push(TraceWindow {
                     name,
-                    activation: w.activation,
+                    activation: TraceActivation::Constant(w.activation),
                     times_s: pick(&d.time_s),
                     lengths_mm: pick(&d.smooth_length_mm),
                     forces_n: pick(&d.force_n),
                     weight: w.weight,
                     step_s: self.recordings.step_s,
+                    rest_samples: 0,
                 }),
             }
         }
         Ok(HillFit {
             base,
             length_offset_mm: self.recordings.length_offset_mm,
+            stimulus_activation: None,
             free,
             steady,
             trace,

@@ -7,7 +7,7 @@ use crate::plan::{self, ActivationSource, Inverted, Plan, TrialData};
 use myolab_core::activation::ActivationSignal;
 use myolab_core::metrics;
 use myolab_core::model::{TwoElement, TwoElementParams};
-use myolab_fit::hill::HillFitted;
+use myolab_fit::hill::{HillFit, HillFitted};
 use myolab_fit::Options;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -81,6 +81,9 @@ pub fn determined_by(parameter: &str) -> &'static str {
         }
         "force_capacity_floor" => "the relaxed muscle's force during a stretch",
         "pennation_deg" => "a measurement of fibre length or angle (force alone does not)",
+        "tau_act_s" | "tau_deact_s" | "tau_s" | "pulse_width_s" | "emd_s" => {
+            "a twitch and a tetanus (their rise, relaxation and fusion)"
+        }
         _ => "a recording in which it changes the force",
     }
 }
@@ -175,8 +178,14 @@ pub struct WindowReport {
 pub struct FittedFile {
     pub model: FittedModel,
     pub length_offset_mm: f64,
+    /// How the stimulus becomes activation (muscle files of `myolab characterize`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub activation: Option<crate::muscle::ActivationFile>,
     #[serde(default)]
     pub fit: Option<toml::Value>,
+    /// The characterization's report (muscle files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub characterize: Option<toml::Value>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -212,41 +221,13 @@ pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitte
         opts.max_iterations = n;
     }
     let started = std::time::Instant::now();
+    let fitted = problem.run(opts)?;
+    let report = FitReport::new(&problem, &fitted, started.elapsed().as_secs_f64());
     let HillFitted {
         params,
         length_offset_mm,
-        fit,
-        window_rmse_n,
-    } = problem.run(opts)?;
-    let seconds = started.elapsed().as_secs_f64();
-    let report = FitReport {
-        estimates: problem
-            .free
-            .iter()
-            .enumerate()
-            .map(|(k, f)| Estimate {
-                name: f.name.clone(),
-                value: fit.params[k],
-                std_error: fit.std_errors[k],
-                initial: f.initial,
-            })
-            .collect(),
-        correlation: fit.correlation.clone(),
-        rmse_n: fit.rmse,
-        iterations: fit.iterations,
-        converged: fit.converged,
-        reason: fit.reason.to_string(),
-        residuals: {
-            use myolab_fit::Residuals;
-            problem.n_residuals()
-        },
-        windows: window_rmse_n
-            .into_iter()
-            .map(|(window, rmse_n)| WindowReport { window, rmse_n })
-            .collect(),
-        seconds,
-        problems: fit_problems(&problem.free, &fit),
-    };
+        ..
+    } = fitted;
     Ok(Fitted {
         model: TwoElement::new(params)?,
         length_offset_mm,
@@ -254,15 +235,59 @@ pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitte
     })
 }
 
-impl Fitted {
+impl FitReport {
+    /// The report of `fitted`, the fit of `problem`, which took `seconds`.
+    pub fn new(problem: &HillFit, fitted: &HillFitted, seconds: f64) -> Self {
+        let fit = &fitted.fit;
+        FitReport {
+            estimates: problem
+                .free
+                .iter()
+                .enumerate()
+                .map(|(k, f)| Estimate {
+                    name: f.name.clone(),
+                    value: fit.params[k],
+                    std_error: fit.std_errors[k],
+                    initial: f.initial,
+                })
+                .collect(),
+            correlation: fit.correlation.clone(),
+            rmse_n: fit.rmse,
+            iterations: fit.iterations,
+            converged: fit.converged,
+            reason: fit.reason.to_string(),
+            residuals: {
+                use myolab_fit::Residuals;
+                problem.n_residuals()
+            },
+            windows: fitted
+                .window_rmse_n
+                .iter()
+                .map(|(window, rmse_n)| WindowReport {
+                    window: window.clone(),
+                    rmse_n: *rmse_n,
+                })
+                .collect(),
+            seconds,
+            problems: fit_problems(&problem.free, fit),
+        }
+    }
+
     /// The one rule for a poor fit: refused ([`Error::PoorFit`]) unless `accept_poor_fit`.
     pub fn check(&self, accept_poor_fit: bool) -> Result<()> {
-        if self.report.problems.is_empty() || accept_poor_fit {
+        if self.problems.is_empty() || accept_poor_fit {
             return Ok(());
         }
         Err(Error::PoorFit {
-            problems: self.report.problems.iter().map(|p| p.to_string()).collect(),
+            problems: self.problems.iter().map(|p| p.to_string()).collect(),
         })
+    }
+}
+
+impl Fitted {
+    /// [`FitReport::check`] on this fit's report.
+    pub fn check(&self, accept_poor_fit: bool) -> Result<()> {
+        self.report.check(accept_poor_fit)
     }
 }
 
@@ -275,7 +300,9 @@ pub fn fitted_toml(fitted: &Fitted, plan_path: &Path) -> String {
             parameters: *fitted.model.params(),
         },
         length_offset_mm: fitted.length_offset_mm,
+        activation: None,
         fit: Some(toml::Value::Table(report_table(&fitted.report))),
+        characterize: None,
     };
     let mut s = format!(
         "# Written by `myolab fit {}`. [model] and length_offset_mm can be loaded with\n# `myolab validate PLAN --model THIS_FILE`; [fit] is the report.\n",
@@ -287,7 +314,7 @@ pub fn fitted_toml(fitted: &Fitted, plan_path: &Path) -> String {
 
 /// The report as TOML-friendly data (TOML has no NaN-free guarantee for SEs: NaN is written
 /// as the string "nan").
-fn report_table(r: &FitReport) -> toml::Table {
+pub fn report_table(r: &FitReport) -> toml::Table {
     let num = |x: f64| {
         if x.is_finite() {
             toml::Value::Float(x)
@@ -348,21 +375,25 @@ fn report_table(r: &FitReport) -> toml::Table {
     t
 }
 
+/// Read a file written by `myolab fit` (or `myolab characterize`): the file and its model.
+pub fn load_model_file(path: &Path) -> Result<(FittedFile, TwoElement)> {
+    let (f, _): (FittedFile, _) = crate::text::load_toml(path)?;
+    if f.model.kind != "two_element" {
+        return Err(Error::Fitted {
+            path: path.to_path_buf(),
+            problem: format!("model kind `{}`: expected two_element", f.model.kind),
+        });
+    }
+    let m = TwoElement::new(f.model.parameters).map_err(|e| Error::Fitted {
+        path: path.to_path_buf(),
+        problem: format!("[model.parameters] {e}"),
+    })?;
+    Ok((f, m))
+}
+
 /// Read a file written by `myolab fit`: the model and the length offset (mm).
 pub fn load_fitted(path: &Path) -> Result<(TwoElement, f64)> {
-    let (f, _): (FittedFile, _) = crate::text::load_toml(path)?;
-    let fitted = |problem: String| Error::Fitted {
-        path: path.to_path_buf(),
-        problem,
-    };
-    if f.model.kind != "two_element" {
-        return Err(fitted(format!(
-            "model kind `{}`: expected two_element",
-            f.model.kind
-        )));
-    }
-    let m = TwoElement::new(f.model.parameters)
-        .map_err(|e| fitted(format!("[model.parameters] {e}")))?;
+    let (f, m) = load_model_file(path)?;
     Ok((m, f.length_offset_mm))
 }
 

@@ -15,7 +15,9 @@ use myolab_core::model::{presets, TwoElement, TwoElementParams};
 use myolab_core::signal::length::BandLimitedNoise;
 use myolab_core::signal::smooth::savitzky_golay;
 use myolab_core::signal::{LengthProgram, SpikeTrain};
-use myolab_fit::hill::{force_at_samples, FreeParameter, HillFit, SteadyWindow, TraceWindow};
+use myolab_fit::hill::{
+    force_at_samples, FreeParameter, HillFit, SteadyWindow, TraceActivation, TraceWindow,
+};
 use myolab_fit::nnls::nnls;
 use myolab_fit::{Bound, Options};
 use rand::{Rng, SeedableRng};
@@ -465,12 +467,13 @@ pub fn estimate(trials: &[Trial], rec: &[Recorded]) -> Result<Estimated, String>
             .collect();
         TraceWindow {
             name: name.into(),
-            activation: 1.0,
+            activation: TraceActivation::Constant(1.0),
             times_s: k.iter().map(|&i| t[i]).collect(),
             lengths_mm: k.iter().map(|&i| r.length_mm[i]).collect(),
             forces_n: k.iter().map(|&i| r.force_n[i]).collect(),
             weight: 1.0,
             step_s: 1e-4,
+            rest_samples: 0,
         }
     };
     let free = |name: &str, bound: Bound, initial: f64| FreeParameter {
@@ -529,6 +532,7 @@ pub fn estimate(trials: &[Trial], rec: &[Recorded]) -> Result<Estimated, String>
         let problem = HillFit {
             base: p,
             length_offset_mm: 0.0,
+            stimulus_activation: None,
             free,
             steady,
             trace,

@@ -8,10 +8,12 @@
 mod first_order;
 mod low_pass;
 mod signal;
+mod stimulated;
 
 pub use first_order::FirstOrder;
 pub use low_pass::LowPass;
 pub use signal::ActivationSignal;
+pub use stimulated::{StimulusActivation, StimulusDynamics};
 
 use crate::signal::Excitation;
 

@@ -1,0 +1,267 @@
+//! `myolab characterize` and `myolab predict`: the pipeline's characterization
+//! ([`myolab_pipeline::characterize`]) and prediction ([`myolab_pipeline::muscle`]) with the
+//! CLI's files, figures and printout.
+
+use crate::recordings_cmd::Columns;
+use anyhow::{bail, Result};
+use myolab_io::atomic::write_string_atomic;
+use myolab_io::output::{Outputs, StagedDir};
+use myolab_pipeline::characterize::{characterize, Characterization, Dynamics, Options};
+use myolab_pipeline::muscle::{self, load_muscle, MuscleRecording, Predicted};
+use myolab_pipeline::validate::file_stem;
+use myolab_report::Figure;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A unique figure or trace name per recording: its file stem, numbered where two agree.
+fn stems(paths: &[PathBuf]) -> Vec<String> {
+    let mut seen = std::collections::BTreeMap::<String, usize>::new();
+    paths
+        .iter()
+        .map(|p| {
+            let s = file_stem(&p.file_stem().unwrap_or_default().to_string_lossy());
+            let n = seen.entry(s.clone()).or_default();
+            *n += 1;
+            if *n == 1 {
+                s
+            } else {
+                format!("{s}-{n}")
+            }
+        })
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn characterize_cmd(
+    recordings: &[PathBuf],
+    out: &Path,
+    preset: &str,
+    model: &str,
+    activation: &str,
+    length_offset_mm: Option<f64>,
+    sel: &Columns,
+    plot: Option<&Path>,
+    accept_poor_fit: bool,
+    json: bool,
+) -> Result<()> {
+    if recordings.is_empty() {
+        bail!("give at least one recording");
+    }
+    if model != "two_element" {
+        bail!("--model {model}: characterize fits the two_element model (the four-element model is not characterizable yet)");
+    }
+    let Some(dynamics) = Dynamics::parse(activation) else {
+        bail!("--activation {activation}: expected first_order or low_pass");
+    };
+    Outputs::new()
+        .reads_all("recording", recordings)
+        .file("--out", out)
+        .maybe_dir("--plot", plot)
+        .check()?;
+    // the readers' warnings are the characterization's (printed with it)
+    let recs = muscle::read_all(recordings, &sel.map()?)?;
+    eprintln!(
+        "characterizing {} recording(s): {}",
+        recs.len(),
+        recs.iter()
+            .map(|r| format!("{} ({})", r.path.display(), r.kind.as_str()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let c = characterize(
+        &recs,
+        &Options {
+            preset: preset.into(),
+            dynamics,
+            length_offset_mm,
+            max_iterations: None,
+        },
+    )?;
+    if let Err(refused) = c.check(accept_poor_fit) {
+        print_characterization(&c, json);
+        return Err(refused.into());
+    }
+    let staged = match plot {
+        Some(dir) => {
+            let staged = StagedDir::begin(dir, "characterize --plot")?;
+            for (r, stem) in recs.iter().zip(stems(recordings)) {
+                let p = muscle::predict(&c.muscle, r)?;
+                write_string_atomic(
+                    &staged.path().join(format!("{stem}.svg")),
+                    &figure(
+                        &format!(
+                            "{} ({}): characterized model",
+                            r.path.display(),
+                            r.kind.as_str()
+                        ),
+                        &p,
+                        r,
+                    )
+                    .to_svg(),
+                )?;
+            }
+            Some(staged)
+        }
+        None => None,
+    };
+    let text = c.muscle_file_text(recordings);
+    write_string_atomic(out, &text)?;
+    if let Some(s) = staged {
+        s.commit()?;
+    }
+    print_characterization(&c, json);
+    if !json {
+        println!("-> {}", out.display());
+    }
+    Ok(())
+}
+
+fn print_characterization(c: &Characterization, json: bool) {
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&c.to_json()).expect("serialises")
+        );
+        return;
+    }
+    for s in &c.stages {
+        println!(
+            "stage {:<15} {} recording(s), {} parameter(s): RMSE {:.4} N after {} iterations{}",
+            s.name,
+            s.recordings.len(),
+            s.parameters.len(),
+            s.rmse_n,
+            s.iterations,
+            if s.converged { "" } else { " (not converged)" }
+        );
+    }
+    println!("estimates (joint fit):");
+    for e in &c.report.estimates {
+        println!("  {:<22} {:>12.6} ± {:.6}", e.name, e.value, e.std_error);
+    }
+    println!("assumed (not determined by these recordings):");
+    for a in &c.assumed {
+        println!("  {:<22} {:>12.6}  ({})", a.name, a.value, a.determined_by);
+    }
+    println!("per recording (force above rest):");
+    for r in &c.recordings {
+        println!(
+            "  {} ({}): RMSE {:.4} N, {:.2} % RMS",
+            r.file,
+            r.kind.as_str(),
+            r.rmse_n,
+            r.percent_rms
+        );
+    }
+    for w in &c.warnings {
+        println!("warning: {w}");
+    }
+    for p in &c.report.problems {
+        println!("problem: {p}");
+    }
+}
+
+fn figure(title: &str, p: &Predicted, r: &MuscleRecording) -> Figure {
+    crate::plot::Prediction {
+        title,
+        time_s: &p.time_s,
+        force_axis: "force above rest (N)",
+        measured: &p.measured_n,
+        model: "characterized model",
+        predicted: &p.predicted_n,
+        length_axis: "length (mm)",
+        length_mm: &p.length_mm,
+        activation: Some(&p.activation),
+        stimuli: &r.stimuli_s,
+        shaded: &[],
+    }
+    .figure()
+}
+
+pub fn predict_cmd(
+    muscle_file: &Path,
+    recordings: &[PathBuf],
+    out: Option<&Path>,
+    sel: &Columns,
+    plot: bool,
+    json: bool,
+) -> Result<()> {
+    if recordings.is_empty() {
+        bail!("give at least one recording");
+    }
+    if plot && out.is_none() {
+        bail!("--plot writes its figures into --out DIR: give --out");
+    }
+    Outputs::new()
+        .reads("muscle file", muscle_file)
+        .reads_all("recording", recordings)
+        .maybe_dir("--out", out)
+        .check()?;
+    let m = load_muscle(muscle_file)?;
+    let recs = muscle::read_all(recordings, &sel.map()?)?;
+    for r in &recs {
+        for w in &r.warnings {
+            eprintln!("warning: {}: {w}", r.path.display());
+        }
+    }
+    let mut results = Vec::new();
+    for r in &recs {
+        results.push(muscle::predict(&m, r)?);
+    }
+    if let Some(dir) = out {
+        let staged = StagedDir::begin(dir, "predict")?;
+        for ((p, r), stem) in results.iter().zip(&recs).zip(stems(recordings)) {
+            let mut s = String::from(
+                "time_s,length_mm,measured_above_rest_N,predicted_above_rest_N,activation\n",
+            );
+            for k in 0..p.time_s.len() {
+                writeln!(
+                    s,
+                    "{},{},{},{},{}",
+                    p.time_s[k], p.length_mm[k], p.measured_n[k], p.predicted_n[k], p.activation[k]
+                )
+                .expect("string write");
+            }
+            write_string_atomic(&staged.path().join(format!("{stem}.csv")), &s)?;
+            if plot {
+                let title = format!(
+                    "{} ({}): predicted from its own length and stimulus, {:.1} % RMS",
+                    r.path.display(),
+                    r.kind.as_str(),
+                    p.percent_rms
+                );
+                write_string_atomic(
+                    &staged.path().join(format!("{stem}.svg")),
+                    &figure(&title, p, r).to_svg(),
+                )?;
+            }
+        }
+        write_string_atomic(
+            &staged.path().join("predictions.json"),
+            &serde_json::to_string_pretty(&muscle::predictions_json(muscle_file, &results))?,
+        )?;
+        staged.commit()?;
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&muscle::predictions_json(muscle_file, &results))?
+        );
+    } else {
+        for p in &results {
+            println!(
+                "{} ({}, {} stimuli): {:.2} % RMS, NRMSD {:.2} %, RMSE {:.4} N",
+                p.file,
+                p.kind.as_str(),
+                p.stimuli,
+                p.percent_rms,
+                p.nrmsd,
+                p.rmse
+            );
+        }
+        if let Some(d) = out {
+            println!("-> {}", d.display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,626 @@
+//! `myolab characterize`: a muscle's two-element model and stimulus-driven activation,
+//! fitted to its own recordings in stages, then jointly.
+//!
+//! The stages follow the Perreault et al. estimation (passive properties first, then what
+//! activation determines, then the force-velocity relation), with the recordings that
+//! determine each:
+//!
+//! | stage | recordings | free parameters |
+//! |---|---|---|
+//! | passive | passive stretches (no stimulus, moving) | `pe_scale`, `pe_shape` |
+//! | activation | twitches, tetani (isometric) | `f_max_n`, activation (`tau_act_s`, `tau_deact_s` or `tau_s`, `pulse_width_s`, `emd_s`); `length_offset_mm` when the isometric recordings sit at two or more lengths |
+//! | force_velocity | work loops, ramps (stimulated, moving) | `v_max_lopt_per_s`, `fv_curvature`; with no isometric recording also the activation stage's |
+//! | joint | all | every parameter freed above |
+//!
+//! Each stage starts from the previous one's values; the joint fit is the answer, and its
+//! standard errors and correlations are the report. Everything not freed stays at the
+//! preset's value and is listed as assumed, with the recording that would determine it. A
+//! fit with problems (a parameter the data do not determine, a pair that cannot be told
+//! apart) is refused unless accepted, as for `myolab fit`.
+
+use crate::error::{Error, Result};
+use crate::muscle::{Kind, Muscle, MuscleRecording};
+use crate::validate::{determined_by, FitReport};
+use myolab_core::activation::{StimulusActivation, StimulusDynamics};
+use myolab_core::model::{presets, TwoElement, TwoElementParams};
+use myolab_fit::hill::{FreeParameter, HillFit, HillFitted, LENGTH_OFFSET};
+use myolab_fit::{Bound, Options as LmOptions};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The activation dynamics to fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Dynamics {
+    FirstOrder,
+    LowPass,
+}
+
+impl Dynamics {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "first_order" => Some(Dynamics::FirstOrder),
+            "low_pass" => Some(Dynamics::LowPass),
+            _ => None,
+        }
+    }
+}
+
+/// What to characterize with.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The two-element preset the fit starts from and keeps where the data say nothing.
+    pub preset: String,
+    pub dynamics: Dynamics,
+    /// Muscle-tendon length (mm) at the recordings' zero of length; `None`: the rest length
+    /// of the first isometric recording (else the first recording) is taken as the length at
+    /// which the fibre is at l_opt with the tendon at its slack length.
+    pub length_offset_mm: Option<f64>,
+    pub max_iterations: Option<usize>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            preset: "cat_soleus".into(),
+            dynamics: Dynamics::FirstOrder,
+            length_offset_mm: None,
+            max_iterations: None,
+        }
+    }
+}
+
+/// The two-element presets characterize starts from.
+pub const PRESETS: [&str; 1] = ["cat_soleus"];
+
+fn preset(name: &str) -> Result<TwoElementParams> {
+    match name {
+        "cat_soleus" => Ok(presets::cat_soleus()),
+        other => Err(Error::Config(crate::ConfigError::new(
+            "",
+            "preset",
+            format!(
+                "unknown preset `{other}` for two_element (known: {})",
+                PRESETS.join(", ")
+            ),
+        ))),
+    }
+}
+
+/// One stage's fit.
+#[derive(Debug, Clone, Serialize)]
+pub struct Stage {
+    pub name: &'static str,
+    pub recordings: Vec<String>,
+    pub parameters: Vec<String>,
+    pub rmse_n: f64,
+    pub iterations: usize,
+    pub converged: bool,
+}
+
+/// How well the joint fit reproduces each recording (force above rest).
+#[derive(Debug, Clone, Serialize)]
+pub struct RecordingFit {
+    pub file: String,
+    pub kind: Kind,
+    pub samples: usize,
+    pub stimuli: usize,
+    pub rmse_n: f64,
+    pub percent_rms: f64,
+}
+
+/// A parameter kept at its preset or assumed value.
+#[derive(Debug, Clone, Serialize)]
+pub struct Assumed {
+    pub name: String,
+    pub value: f64,
+    pub determined_by: &'static str,
+}
+
+/// The result of a characterization.
+#[derive(Debug, Clone)]
+pub struct Characterization {
+    pub muscle: Muscle,
+    pub preset: String,
+    /// The joint fit's report (estimates with standard errors, correlation matrix, problems).
+    pub report: FitReport,
+    pub stages: Vec<Stage>,
+    pub recordings: Vec<RecordingFit>,
+    /// Which recordings determined which parameter.
+    pub determined_by: BTreeMap<String, Vec<String>>,
+    pub assumed: Vec<Assumed>,
+    pub warnings: Vec<String>,
+}
+
+impl Characterization {
+    /// [`FitReport::check`] on the joint fit: the one rule for a poor fit.
+    pub fn check(&self, accept_poor_fit: bool) -> Result<()> {
+        self.report.check(accept_poor_fit)
+    }
+
+    /// The object `characterize --json` prints (and Python's `characterize` returns).
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "preset": self.preset,
+            "force": "above_rest",
+            "length_offset_mm": self.muscle.length_offset_mm,
+            "activation": crate::muscle::ActivationFile::from(&self.muscle.activation),
+            "parameters": self.muscle.model.params(),
+            "fit": self.report,
+            "stages": self.stages,
+            "recordings": self.recordings,
+            "determined_by": self.determined_by,
+            "assumed": self.assumed,
+            "warnings": self.warnings,
+        })
+    }
+
+    /// The text of the muscle file, characterized from `recordings`.
+    pub fn muscle_file_text(&self, recordings: &[std::path::PathBuf]) -> String {
+        let header = format!(
+            "Written by `myolab characterize` from {}.\nForces are compared above rest (see docs/characterize.md). Load with `myolab predict THIS_FILE RECORDING...`.",
+            recordings
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        crate::muscle::muscle_toml(
+            &self.muscle,
+            &header,
+            Some(toml::Value::Table(crate::validate::report_table(
+                &self.report,
+            ))),
+            Some(self.table()),
+        )
+    }
+
+    /// The `[characterize]` table of the muscle file.
+    pub fn table(&self) -> toml::Value {
+        let v = serde_json::json!({
+            "preset": self.preset,
+            "force": "above_rest",
+            "recordings": self.recordings,
+            "stages": self.stages,
+            "determined_by": self.determined_by,
+            "assumed": self.assumed,
+            "warnings": self.warnings,
+        });
+        json_to_toml(&v)
+    }
+}
+
+/// JSON (from serde) to TOML; non-finite numbers become strings ("nan"), null becomes "".
+fn json_to_toml(v: &serde_json::Value) -> toml::Value {
+    use serde_json::Value as J;
+    match v {
+        J::Null => toml::Value::String(String::new()),
+        J::Bool(b) => toml::Value::Boolean(*b),
+        J::Number(n) => n
+            .as_i64()
+            .map(toml::Value::Integer)
+            .unwrap_or_else(|| toml::Value::Float(n.as_f64().unwrap_or(f64::NAN))),
+        J::String(s) => toml::Value::String(s.clone()),
+        J::Array(a) => toml::Value::Array(a.iter().map(json_to_toml).collect()),
+        J::Object(o) => toml::Value::Table(
+            o.iter()
+                .map(|(k, v)| (k.clone(), json_to_toml(v)))
+                .collect(),
+        ),
+    }
+}
+
+/// Data-driven starting values: F_max from the largest developed force, the activation
+/// constants from the first twitch's (else tetanus's, else recording's) onset, rise and
+/// relaxation, v_max at least 1.5 times the fastest shortening under stimulation.
+struct Start {
+    f_max_n: f64,
+    tau_act_s: f64,
+    tau_deact_s: f64,
+    emd_s: f64,
+    v_max_lopt_per_s: f64,
+}
+
+fn start(recs: &[MuscleRecording], base: &TwoElementParams) -> Start {
+    let stimulated: Vec<&MuscleRecording> =
+        recs.iter().filter(|r| !r.stimuli_s.is_empty()).collect();
+    let peak = |r: &MuscleRecording| {
+        r.developed_n()
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let tetanus = stimulated
+        .iter()
+        .filter(|r| r.kind == Kind::Tetanus)
+        .map(|r| peak(r))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let any = stimulated
+        .iter()
+        .map(|r| peak(r))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let f_max_n = if tetanus.is_finite() && tetanus > 0.0 {
+        1.05 * tetanus
+    } else if any.is_finite() && any > 0.0 {
+        2.0 * any
+    } else {
+        base.f_max_n
+    };
+    let probe = stimulated
+        .iter()
+        .find(|r| r.kind == Kind::Twitch)
+        .or_else(|| stimulated.iter().find(|r| r.kind == Kind::Tetanus))
+        .or(stimulated.first());
+    let (mut tau_act_s, mut tau_deact_s, mut emd_s) = (0.01, 0.03, 0.002);
+    if let Some(r) = probe {
+        let dev = r.developed_n();
+        let t_stim = r.stimuli_s[0];
+        let t_last = *r.stimuli_s.last().expect("stimulated");
+        let p = peak(r);
+        if p > 0.0 {
+            let after = |from: f64, pred: &dyn Fn(f64) -> bool| {
+                r.time_s
+                    .iter()
+                    .zip(&dev)
+                    .find(|(t, f)| **t >= from && pred(**f))
+                    .map(|(t, _)| *t)
+            };
+            if let Some(on) = after(t_stim, &|f| f > 0.05 * p) {
+                emd_s = (0.5 * (on - t_stim)).clamp(1e-4, 0.05);
+                if let Some(rise) = after(on, &|f| f > 0.63 * p) {
+                    tau_act_s = ((rise - on) / 2.0).clamp(5e-4, 0.5);
+                }
+            }
+            // relaxation: from the peak after the last stimulus to 37 % of it
+            let (tp, fp) = r
+                .time_s
+                .iter()
+                .zip(&dev)
+                .filter(|(t, _)| **t >= t_last)
+                .fold((t_last, f64::NEG_INFINITY), |acc, (t, f)| {
+                    if *f > acc.1 {
+                        (*t, *f)
+                    } else {
+                        acc
+                    }
+                });
+            if fp > 0.0 {
+                if let Some(t37) = after(tp, &|f| f < 0.37 * fp) {
+                    tau_deact_s = (t37 - tp).clamp(1e-3, 1.0);
+                }
+            }
+        }
+    }
+    // the fastest shortening under stimulation (muscle-tendon length, central differences
+    // over 1 % of each recording)
+    let mut v_short: f64 = 0.0;
+    for r in stimulated.iter().filter(|r| !r.kind.is_isometric()) {
+        let n = r.time_s.len();
+        let k = (n / 100).max(1);
+        let (t0, t1) = (r.stimuli_s[0], *r.stimuli_s.last().expect("stimulated"));
+        for i in k..n.saturating_sub(k) {
+            if r.time_s[i] < t0 || r.time_s[i] > t1 + 0.05 {
+                continue;
+            }
+            let v = (r.length_mm[i + k] - r.length_mm[i - k]) / (r.time_s[i + k] - r.time_s[i - k]);
+            v_short = v_short.max(-v);
+        }
+    }
+    Start {
+        f_max_n,
+        tau_act_s,
+        tau_deact_s,
+        emd_s,
+        v_max_lopt_per_s: base.v_max_lopt_per_s.max(1.5 * v_short / base.l_opt_mm),
+    }
+}
+
+/// A stage to run: its name, recordings and free parameters.
+type StagePlan<'a> = (&'static str, Vec<&'a MuscleRecording>, Vec<(String, Bound)>);
+
+/// The muscle-tendon length (mm) with the fibre at l_opt and the tendon at its slack length.
+fn mtu_at_lopt(p: &TwoElementParams) -> f64 {
+    p.l_opt_mm * p.pennation_deg.to_radians().cos() + p.tendon_slack_mm
+}
+
+fn median_length(r: &MuscleRecording) -> f64 {
+    let mut v = r.length_mm.clone();
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Characterize the muscle of `recs`.
+pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characterization> {
+    if recs.is_empty() {
+        return Err(Error::Plan("characterize needs at least one recording"));
+    }
+    let started = std::time::Instant::now();
+    let base = preset(&opts.preset)?;
+    let s = start(recs, &base);
+    let mut params = base;
+    params.f_max_n = s.f_max_n;
+    params.v_max_lopt_per_s = s.v_max_lopt_per_s;
+    let dynamics = match opts.dynamics {
+        Dynamics::FirstOrder => StimulusDynamics::FirstOrder {
+            tau_act_s: s.tau_act_s,
+            tau_deact_s: s.tau_deact_s,
+        },
+        Dynamics::LowPass => StimulusDynamics::LowPass {
+            tau_s: (s.tau_act_s * s.tau_deact_s).sqrt(),
+        },
+    };
+    let mut activation = StimulusActivation::new(dynamics, s.emd_s, s.tau_act_s)?;
+    let isometric: Vec<&MuscleRecording> = recs.iter().filter(|r| r.kind.is_isometric()).collect();
+    let reference = isometric.first().copied().unwrap_or(&recs[0]);
+    let mut offset = opts
+        .length_offset_mm
+        .unwrap_or_else(|| mtu_at_lopt(&base) - median_length(reference));
+    let mut warnings: Vec<String> = Vec::new();
+    for r in recs {
+        for w in &r.warnings {
+            warnings.push(format!("{}: {w}", r.path.display()));
+        }
+    }
+    // several lengths among the isometric recordings determine the offset
+    let lengths: Vec<f64> = isometric.iter().map(|r| median_length(r)).collect();
+    let spread = lengths.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        - lengths.iter().copied().fold(f64::INFINITY, f64::min);
+    let offset_free = opts.length_offset_mm.is_none() && spread > 0.05 * base.l_opt_mm;
+
+    let act_names: Vec<&str> = activation.names().to_vec();
+    let mut stages = Vec::new();
+    let mut freed: Vec<(String, Bound)> = Vec::new();
+    let mut determined: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    let lm = {
+        let mut o = LmOptions::default();
+        if let Some(n) = opts.max_iterations {
+            o.max_iterations = n;
+        }
+        o
+    };
+    let passive: Vec<&MuscleRecording> = recs
+        .iter()
+        .filter(|r| r.kind == Kind::Passive && r.length_range_mm() > 0.02)
+        .collect();
+    let dynamic: Vec<&MuscleRecording> = recs
+        .iter()
+        .filter(|r| matches!(r.kind, Kind::WorkLoop | Kind::Ramp))
+        .collect();
+    let mut plan: Vec<StagePlan> = Vec::new();
+    if !passive.is_empty() {
+        if params.pe_scale == 0.0 {
+            params.pe_scale = 0.05;
+        }
+        plan.push((
+            "passive",
+            passive.clone(),
+            vec![
+                ("pe_scale".into(), Bound::Positive),
+                ("pe_shape".into(), Bound::Positive),
+            ],
+        ));
+    }
+    let mut act_free: Vec<(String, Bound)> = vec![("f_max_n".into(), Bound::Positive)];
+    act_free.extend(act_names.iter().map(|n| (n.to_string(), Bound::Positive)));
+    if !isometric.is_empty() {
+        let mut f = act_free.clone();
+        if offset_free {
+            f.push((LENGTH_OFFSET.into(), Bound::Free));
+        }
+        plan.push(("activation", isometric.clone(), f));
+    }
+    if !dynamic.is_empty() {
+        let mut f = vec![
+            ("v_max_lopt_per_s".into(), Bound::Positive),
+            ("fv_curvature".into(), Bound::Positive),
+        ];
+        if isometric.is_empty() {
+            f.extend(act_free.clone());
+        }
+        plan.push(("force_velocity", dynamic.clone(), f));
+    }
+    if plan.is_empty() {
+        return Err(Error::Plan(
+            "none of the recordings determines anything: characterize needs a stimulated recording (twitch, tetanus, work loop, ramp) or a passive stretch",
+        ));
+    }
+
+    // the data-driven start, kept for a second joint fit (below)
+    let start_point = (params, offset, activation);
+    let mut last: Option<(HillFitted, HillFit)> = None;
+    let n_stages = plan.len();
+    let all: Vec<&MuscleRecording> = plan.iter().flat_map(|p| p.1.iter().copied()).collect();
+    for (name, rs, free) in plan {
+        for (p, _) in &free {
+            let e = determined.entry(p.clone()).or_default();
+            for r in &rs {
+                e.push(r.path.display().to_string());
+            }
+        }
+        freed.extend(free.iter().cloned());
+        let (fitted, problem) = if free.iter().any(|f| f.0 == "pulse_width_s") {
+            // the twitch's and tetanus's fusion trade the active-state width against τ_act and
+            // F_max: the cost has more than one valley, so start from three widths
+            let mut best: Option<(HillFitted, HillFit)> = None;
+            for k in [0.5, 1.0, 2.0] {
+                let w = k * activation.pulse_width_s;
+                let a = activation
+                    .with("pulse_width_s", w)
+                    .expect("every kind has a width")?;
+                let got = fit_stage(&params, offset, &a, &rs, &free, lm)?;
+                if best.as_ref().is_none_or(|b| got.0.fit.rmse < b.0.fit.rmse) {
+                    best = Some(got);
+                }
+            }
+            best.expect("three starts ran")
+        } else {
+            fit_stage(&params, offset, &activation, &rs, &free, lm)?
+        };
+        params = fitted.params;
+        offset = fitted.length_offset_mm;
+        activation = fitted
+            .stimulus_activation
+            .expect("stimulus activation kept");
+        stages.push(stage_report(name, &rs, &free, &fitted));
+        last = Some((fitted, problem));
+    }
+    if n_stages > 1 {
+        let mut free: Vec<(String, Bound)> = Vec::new();
+        for f in freed {
+            if !free.iter().any(|g| g.0 == f.0) {
+                free.push(f);
+            }
+        }
+        let mut rs: Vec<&MuscleRecording> = Vec::new();
+        for r in all {
+            if !rs.iter().any(|q| std::ptr::eq(*q, r)) {
+                rs.push(r);
+            }
+        }
+        // the stages can lead into a valley the joint fit does not leave (an isometric
+        // stage fits F_max and activation under the preset's force-velocity curve): the
+        // joint fit runs from the stages' end and from the data-driven start, and keeps the
+        // lower cost
+        let staged = fit_stage(&params, offset, &activation, &rs, &free, lm)?;
+        let (p0, o0, a0) = start_point;
+        let fresh = fit_stage(&p0, o0, &a0, &rs, &free, lm)?;
+        let (fitted, problem) = if fresh.0.fit.rmse < staged.0.fit.rmse {
+            fresh
+        } else {
+            staged
+        };
+        params = fitted.params;
+        offset = fitted.length_offset_mm;
+        activation = fitted
+            .stimulus_activation
+            .expect("stimulus activation kept");
+        stages.push(stage_report("joint", &rs, &free, &fitted));
+        last = Some((fitted, problem));
+    }
+    let (fitted, problem) = last.expect("at least one stage ran");
+    for d in determined.values_mut() {
+        d.sort();
+        d.dedup();
+    }
+    let muscle = Muscle {
+        model: TwoElement::new(params)?,
+        length_offset_mm: offset,
+        activation,
+    };
+    let report = FitReport::new(&problem, &fitted, started.elapsed().as_secs_f64());
+    let mut recordings = Vec::new();
+    for r in recs {
+        let p = crate::muscle::predict(&muscle, r)?;
+        recordings.push(RecordingFit {
+            file: p.file,
+            kind: r.kind,
+            samples: p.samples,
+            stimuli: p.stimuli,
+            rmse_n: p.rmse,
+            percent_rms: p.percent_rms,
+        });
+    }
+    let mut assumed = Vec::new();
+    for name in [
+        "l_opt_mm",
+        "tendon_slack_mm",
+        "tendon_strain_at_fmax",
+        "fl_omega",
+        "v_max_lopt_per_s",
+        "fv_curvature",
+        "fv_f_ecc",
+        "pe_scale",
+        "pe_shape",
+    ] {
+        if !report.estimates.iter().any(|e| e.name == name) {
+            assumed.push(Assumed {
+                name: name.into(),
+                value: params.get(name).expect("a two-element name"),
+                determined_by: determined_by(name),
+            });
+        }
+    }
+    if !report.estimates.iter().any(|e| e.name == LENGTH_OFFSET) {
+        assumed.push(Assumed {
+            name: LENGTH_OFFSET.into(),
+            value: offset,
+            determined_by: if opts.length_offset_mm.is_some() {
+                "given (--length-offset-mm)"
+            } else {
+                "assumed: the first isometric recording's rest length puts the fibre at l_opt with the tendon slack; isometric recordings at several lengths determine it"
+            },
+        });
+    }
+    for r in recs
+        .iter()
+        .filter(|r| r.kind == Kind::Passive && r.length_range_mm() <= 0.02)
+    {
+        warnings.push(format!(
+            "{}: passive and at constant length: it determines nothing and was not fitted",
+            r.path.display()
+        ));
+    }
+    Ok(Characterization {
+        muscle,
+        preset: opts.preset.clone(),
+        report,
+        stages,
+        recordings,
+        determined_by: determined,
+        assumed,
+        warnings,
+    })
+}
+
+fn fit_stage(
+    params: &TwoElementParams,
+    offset: f64,
+    activation: &StimulusActivation,
+    recs: &[&MuscleRecording],
+    free: &[(String, Bound)],
+    lm: LmOptions,
+) -> Result<(HillFitted, HillFit)> {
+    let value = |name: &str| {
+        if name == LENGTH_OFFSET {
+            offset
+        } else {
+            activation
+                .get(name)
+                .or_else(|| params.get(name))
+                .expect("a known name")
+        }
+    };
+    let problem = HillFit {
+        base: *params,
+        length_offset_mm: offset,
+        stimulus_activation: Some(*activation),
+        free: free
+            .iter()
+            .map(|(n, b)| FreeParameter {
+                name: n.clone(),
+                bound: *b,
+                initial: value(n),
+            })
+            .collect(),
+        steady: vec![],
+        trace: recs.iter().map(|r| r.window()).collect(),
+    };
+    let fitted = problem.run(lm)?;
+    Ok((fitted, problem))
+}
+
+fn stage_report(
+    name: &'static str,
+    rs: &[&MuscleRecording],
+    free: &[(String, Bound)],
+    f: &HillFitted,
+) -> Stage {
+    Stage {
+        name,
+        recordings: rs.iter().map(|r| r.path.display().to_string()).collect(),
+        parameters: free.iter().map(|p| p.0.clone()).collect(),
+        rmse_n: f.fit.rmse,
+        iterations: f.fit.iterations,
+        converged: f.fit.converged,
+    }
+}

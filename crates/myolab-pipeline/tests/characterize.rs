@@ -1,0 +1,271 @@
+//! Characterize on simulated recordings with known truth: myolab's own two-element model,
+//! driven by stimuli through the first-order activation, plus Gaussian force noise, written
+//! as CSV recordings and read back by the same reader real files go through.
+
+use myolab_core::activation::{StimulusActivation, StimulusDynamics};
+use myolab_core::model::{presets, TwoElement, TwoElementParams};
+use myolab_fit::hill::force_at_samples;
+use myolab_io::csv_source::ColumnMap;
+use myolab_pipeline::characterize::{characterize, Options};
+use myolab_pipeline::muscle::{predict, read, Kind, Muscle, MuscleRecording};
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use std::f64::consts::PI;
+use std::path::Path;
+
+const RATE_HZ: f64 = 10_000.0;
+/// The rate of the example recordings in `examples/characterize/` (small enough to ship).
+const EXAMPLE_RATE_HZ: f64 = 2_000.0;
+const NOISE_N: f64 = 0.02;
+
+fn truth() -> Muscle {
+    let mut p: TwoElementParams = presets::cat_soleus();
+    p.f_max_n = 20.0;
+    p.v_max_lopt_per_s = 6.0;
+    let offset = p.l_opt_mm * p.pennation_deg.to_radians().cos() + p.tendon_slack_mm;
+    Muscle {
+        model: TwoElement::new(p).unwrap(),
+        length_offset_mm: offset,
+        activation: StimulusActivation::new(
+            StimulusDynamics::FirstOrder {
+                tau_act_s: 0.012,
+                tau_deact_s: 0.04,
+            },
+            0.003,
+            0.004,
+        )
+        .unwrap(),
+    }
+}
+
+/// Write a recording of the true muscle at `rate_hz` under `length(t)` (mm, relative) and `stimuli` as
+/// a CSV, force with noise; the stimulus column is 1 for one sample per stimulus.
+fn record(
+    dir: &Path,
+    name: &str,
+    rate_hz: f64,
+    duration_s: f64,
+    length: impl Fn(f64) -> f64,
+    stimuli: &[f64],
+    seed: u64,
+) -> std::path::PathBuf {
+    let m = truth();
+    let n = (duration_s * rate_hz).round() as usize + 1;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 / rate_hz).collect();
+    let l: Vec<f64> = t.iter().map(|&x| length(x)).collect();
+    let lm: Vec<f64> = l.iter().map(|x| x + m.length_offset_mm).collect();
+    // stimuli on the sample grid, as a recorded 0/1 channel has them
+    let ks: Vec<usize> = stimuli
+        .iter()
+        .map(|s| (s * rate_hz).round() as usize)
+        .collect();
+    let st: Vec<f64> = ks.iter().map(|&k| t[k]).collect();
+    let act = m.activation.signal(&st).unwrap();
+    // the truth integrated 5 times finer than the fit integrates
+    let f = force_at_samples(&m.model, &t, &lm, &act, 2e-5).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let noise = Normal::new(0.0, NOISE_N).unwrap();
+    let mut s = String::from("time (s),length (mm),force (N),stimulus\n");
+    for k in 0..n {
+        let stim = if ks.contains(&k) { 1 } else { 0 };
+        s.push_str(&format!(
+            "{:.6},{:.6},{:.6},{stim}\n",
+            t[k],
+            l[k],
+            f[k] + noise.sample(&mut rng)
+        ));
+    }
+    let p = dir.join(format!("{name}.csv"));
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+/// A twitch: 0.3 s at constant length, one stimulus at 0.02 s.
+fn twitch(dir: &Path, rate_hz: f64, seed: u64) -> std::path::PathBuf {
+    record(dir, "twitch", rate_hz, 0.3, |_| 0.0, &[0.02], seed)
+}
+
+fn train(start: f64, rate: f64, count: usize) -> Vec<f64> {
+    (0..count).map(|k| start + k as f64 / rate).collect()
+}
+
+/// A work loop: ±1 mm at 5 Hz for three cycles, a burst of `pulses` at 300 Hz 10 ms after
+/// each length maximum (the start of shortening).
+fn work_loop(dir: &Path, rate_hz: f64, pulses: usize, seed: u64) -> std::path::PathBuf {
+    let mut stim = Vec::new();
+    for c in 0..3 {
+        // sin peaks at 0.05 + c·0.2 s
+        stim.extend(train(0.05 + 0.2 * c as f64 + 0.01, 300.0, pulses));
+    }
+    record(
+        dir,
+        &format!("loop-{pulses}"),
+        rate_hz,
+        0.65,
+        |t| (2.0 * PI * 5.0 * t).sin(),
+        &stim,
+        seed,
+    )
+}
+
+fn load(p: &Path) -> MuscleRecording {
+    read(p, &ColumnMap::default()).unwrap()
+}
+
+#[test]
+fn a_twitch_a_tetanus_and_a_work_loop_recover_the_muscle_within_two_standard_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let recs = vec![
+        load(&twitch(dir.path(), RATE_HZ, 1)),
+        load(&record(
+            dir.path(),
+            "tetanus",
+            RATE_HZ,
+            0.5,
+            |_| 0.0,
+            &train(0.02, 200.0, 60),
+            2,
+        )),
+        load(&work_loop(dir.path(), RATE_HZ, 4, 3)),
+    ];
+    let kinds: Vec<Kind> = recs.iter().map(|r| r.kind).collect();
+    assert_eq!(kinds, [Kind::Twitch, Kind::Tetanus, Kind::WorkLoop]);
+    for r in &recs {
+        // the data are the truth plus noise: the truth scores the noise
+        let p = predict(&truth(), r).unwrap();
+        assert!(
+            (p.rmse / NOISE_N - 1.0).abs() < 0.05,
+            "truth on {}: {}",
+            p.file,
+            p.rmse
+        );
+    }
+    let c = characterize(&recs, &Options::default()).unwrap();
+    let t = truth();
+    let want = |name: &str| {
+        t.activation
+            .get(name)
+            .or_else(|| t.model.params().get(name))
+            .unwrap()
+    };
+    for e in &c.report.estimates {
+        let z = (e.value - want(&e.name)) / e.std_error;
+        eprintln!(
+            "{}: {} ± {} (truth {}, z {z:.2})",
+            e.name,
+            e.value,
+            e.std_error,
+            want(&e.name)
+        );
+    }
+    eprintln!(
+        "rmse {} N, {} iterations, {}; stages {:?}",
+        c.report.rmse_n, c.report.iterations, c.report.reason, c.stages
+    );
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    for e in &c.report.estimates {
+        let z = (e.value - want(&e.name)) / e.std_error;
+        assert!(
+            z.abs() <= 2.0,
+            "{}: {} ± {} vs {}",
+            e.name,
+            e.value,
+            e.std_error,
+            want(&e.name)
+        );
+    }
+    let names: Vec<&str> = c.report.estimates.iter().map(|e| e.name.as_str()).collect();
+    for n in [
+        "f_max_n",
+        "tau_act_s",
+        "tau_deact_s",
+        "pulse_width_s",
+        "emd_s",
+        "v_max_lopt_per_s",
+        "fv_curvature",
+    ] {
+        assert!(names.contains(&n), "{n} not fitted: {names:?}");
+    }
+    // the residual is the noise
+    assert!(
+        (c.report.rmse_n / NOISE_N - 1.0).abs() < 0.05,
+        "rmse {}",
+        c.report.rmse_n
+    );
+    // what was not fitted is named with what would determine it
+    assert!(c.assumed.iter().any(|a| a.name == "tendon_strain_at_fmax"));
+    assert!(c.assumed.iter().any(|a| a.name == "length_offset_mm"));
+    assert_eq!(c.determined_by["v_max_lopt_per_s"].len(), 1);
+    assert_eq!(c.stages.last().unwrap().name, "joint");
+}
+
+#[test]
+fn a_single_twitch_cannot_tell_f_max_from_the_active_state_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let recs = vec![load(&twitch(dir.path(), RATE_HZ, 4))];
+    let c = characterize(&recs, &Options::default()).unwrap();
+    assert!(!c.report.problems.is_empty());
+    let text: Vec<String> = c.report.problems.iter().map(|p| p.to_string()).collect();
+    eprintln!("{text:#?}");
+    assert!(
+        text.iter()
+            .any(|p| p.contains("f_max_n") || p.contains("pulse_width_s")),
+        "{text:?}"
+    );
+    assert!(c.check(false).is_err());
+    assert!(c.check(true).is_ok());
+}
+
+#[test]
+fn fitted_on_one_work_loop_it_predicts_loops_of_other_pulse_counts_within_the_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit_on = load(&work_loop(dir.path(), RATE_HZ, 4, 5));
+    let c = characterize(std::slice::from_ref(&fit_on), &Options::default()).unwrap();
+    for e in &c.report.estimates {
+        eprintln!("{}: {} ± {}", e.name, e.value, e.std_error);
+    }
+    for (pulses, seed) in [(2, 6), (6, 7)] {
+        let held_out = load(&work_loop(dir.path(), RATE_HZ, pulses, seed));
+        let p = predict(&c.muscle, &held_out).unwrap();
+        eprintln!("{pulses} pulses: rmse {} N, {} %", p.rmse, p.percent_rms);
+        assert!(p.rmse < 1.1 * NOISE_N, "{pulses} pulses: rmse {} N", p.rmse);
+    }
+}
+
+/// The example recordings of `examples/characterize/` (the README's tour): a twitch, a
+/// tetanus and work loops of 2, 4 and 6 pulses at 2 kHz, from the same truth and seeds.
+fn write_examples(dir: &Path) {
+    twitch(dir, EXAMPLE_RATE_HZ, 11);
+    record(
+        dir,
+        "tetanus",
+        EXAMPLE_RATE_HZ,
+        0.5,
+        |_| 0.0,
+        &train(0.02, 200.0, 60),
+        12,
+    );
+    for (pulses, seed) in [(2, 13), (4, 14), (6, 15)] {
+        work_loop(dir, EXAMPLE_RATE_HZ, pulses, seed);
+    }
+}
+
+#[test]
+fn the_shipped_examples_are_what_the_generator_writes() {
+    // to rewrite them: MYOLAB_WRITE_EXAMPLES=1 cargo test -p myolab-pipeline --test characterize shipped
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/characterize");
+    if std::env::var_os("MYOLAB_WRITE_EXAMPLES").is_some() {
+        write_examples(&shipped);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    write_examples(dir.path());
+    for name in ["twitch", "tetanus", "loop-2", "loop-4", "loop-6"] {
+        let f = format!("{name}.csv");
+        let want = std::fs::read_to_string(dir.path().join(&f)).unwrap();
+        let got = std::fs::read_to_string(shipped.join(&f)).unwrap();
+        assert!(
+            want == got,
+            "examples/characterize/{f} differs from the generator's"
+        );
+    }
+}

@@ -1,0 +1,53 @@
+"""`characterize` and `predict` against `myolab characterize --json` and `myolab predict
+--json` on the shipped example recordings (examples/characterize/)."""
+
+import csv
+
+import numpy as np
+import pytest
+
+import myolab
+from conftest import cli_json
+
+EX = "examples/characterize/"
+FIT_ON = [EX + "twitch.csv", EX + "tetanus.csv", EX + "loop-4.csv"]
+HELD_OUT = [EX + "loop-2.csv", EX + "loop-6.csv"]
+
+
+def without_seconds(c):
+    c = dict(c)
+    c["fit"] = {k: v for k, v in c["fit"].items() if k != "seconds"}
+    return c
+
+
+def test_characterize_and_predict_equal_the_cli(tmp_path):
+    muscle = tmp_path / "muscle.toml"
+    cli = cli_json("characterize", *FIT_ON, "--out", muscle)
+    py = myolab.characterize(FIT_ON)
+    text = py.pop("toml")
+    assert without_seconds(py) == without_seconds(cli)
+    # the muscle file up to its report's timing
+    strip = lambda s: [l for l in s.splitlines() if not l.startswith("seconds")]
+    assert strip(text) == strip(muscle.read_text())
+
+    saved = tmp_path / "py-muscle.toml"
+    saved.write_text(text)
+    out = tmp_path / "pred"
+    cli_p = cli_json("predict", muscle, *HELD_OUT, "--out", out)
+    py_p = myolab.predict(saved, HELD_OUT)
+    for a, b in zip(py_p["recordings"], cli_p["recordings"]):
+        trace = a.pop("trace")
+        assert a == b
+        rows = list(csv.DictReader((out / (a["file"].split("/")[-1])).open()))
+        for col in ("time_s", "measured_above_rest_N", "predicted_above_rest_N", "activation"):
+            np.testing.assert_array_equal(trace[col], [float(r[col]) for r in rows])
+        assert a["rmse"] < 0.022  # the examples' noise is 0.02 N
+
+
+def test_a_single_twitch_is_refused_unless_accepted():
+    with pytest.raises(myolab.InputError, match="pulse_width_s"):
+        myolab.characterize(EX + "twitch.csv")
+    c = myolab.characterize(EX + "twitch.csv", accept_poor_fit=True)
+    assert c["fit"]["problems"]
+    with pytest.raises(myolab.InputError, match="expected first_order or low_pass"):
+        myolab.characterize(FIT_ON, activation="second_order")
