@@ -41,6 +41,7 @@ __all__ = [
     "screen",
     "characterize",
     "predict",
+    "analyze",
     "sweep",
     "study",
     "__version__",
@@ -355,3 +356,4 @@ def predict(
 
 from ._sweep import sweep  # noqa: E402
 from . import study  # noqa: E402
+from . import analyze  # noqa: E402

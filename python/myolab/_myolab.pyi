@@ -86,6 +86,27 @@ def predict(
     """(`predict --json` as JSON text, per recording the arrays time, length, measured and
     predicted force above rest, activation; warnings)."""
 
+def analyze_isometric(
+    inputs: List[str],
+    rising: List[float],
+    relaxing: Optional[List[float]],
+    gear_ratio: float,
+    invert_position: bool,
+) -> Tuple[str, List[str]]:
+    """(`analyze isometric --json` as JSON text, warnings)."""
+
+def analyze_workloop(
+    inputs: List[str],
+    cycles: str,
+    keep: List[int],
+    velocity_sign: float,
+    cycle_frequency_hz: Optional[float],
+    time_correct: bool,
+    gear_ratio: float,
+    invert_position: bool,
+) -> Tuple[str, List[str]]:
+    """(`analyze workloop --json` as JSON text, warnings)."""
+
 def study_bluemel(
     out: str, config: Optional[str] = None, threads: Optional[int] = None
 ) -> Tuple[str, str, List[str]]:

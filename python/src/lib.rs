@@ -409,6 +409,66 @@ fn predict<'py>(
     ))
 }
 
+/// `analyze isometric --json` as JSON text, and warnings.
+#[pyfunction]
+fn analyze_isometric(
+    py: Python<'_>,
+    inputs: Vec<PathBuf>,
+    rising: Vec<f64>,
+    relaxing: Option<Vec<f64>>,
+    gear_ratio: f64,
+    invert_position: bool,
+) -> PyResult<(String, Vec<String>)> {
+    use myolab_pipeline::analyze;
+    let corrections = myolab_io::lever::Corrections {
+        gear_ratio,
+        invert_position,
+    };
+    let b = py
+        .allow_threads(|| -> myolab_pipeline::Result<_> {
+            let files = analyze::expand(&inputs)?;
+            analyze::isometric(&files, corrections, &rising, relaxing.as_deref())
+        })
+        .map_err(input_error)?;
+    Ok((to_json(&analyze::isometric_json(&b))?, b.warnings))
+}
+
+/// `analyze workloop --json` as JSON text, and warnings. `cycles` is lo, p2p or t2t.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn analyze_workloop(
+    py: Python<'_>,
+    inputs: Vec<PathBuf>,
+    cycles: &str,
+    keep: Vec<usize>,
+    velocity_sign: f64,
+    cycle_frequency_hz: Option<f64>,
+    time_correct: bool,
+    gear_ratio: f64,
+    invert_position: bool,
+) -> PyResult<(String, Vec<String>)> {
+    use myolab_pipeline::analyze;
+    let def = myolab_core::analysis::workloop::CycleDef::parse(cycles)
+        .ok_or_else(|| input_error(format!("cycles `{cycles}`: one of lo, p2p, t2t")))?;
+    let opts = myolab_io::lever::WorkloopOptions {
+        cycles: def,
+        keep,
+        velocity_sign,
+        cycle_frequency_hz,
+    };
+    let corrections = myolab_io::lever::Corrections {
+        gear_ratio,
+        invert_position,
+    };
+    let w = py
+        .allow_threads(|| -> myolab_pipeline::Result<_> {
+            let files = analyze::expand(&inputs)?;
+            analyze::workloop(&files, corrections, &opts, time_correct)
+        })
+        .map_err(input_error)?;
+    Ok((to_json(&analyze::workloop_json(&w))?, w.batch.warnings))
+}
+
 /// Benchmark support (`python/bench/bench_python.py`): the mean seconds of parsing and
 /// running the experiment in Rust alone, `repeats` times, with no Python objects made: the
 /// baseline of the Python call's overhead.
@@ -456,6 +516,8 @@ fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(screen, m)?)?;
     m.add_function(wrap_pyfunction!(characterize, m)?)?;
     m.add_function(wrap_pyfunction!(predict, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze_isometric, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze_workloop, m)?)?;
     m.add_function(wrap_pyfunction!(study_bluemel, m)?)?;
     m.add_function(wrap_pyfunction!(study_perreault, m)?)?;
     Ok(())

@@ -2,10 +2,11 @@
 //! `myolab_io::lever` (definitions in docs/analysis.md).
 
 use anyhow::{anyhow, bail, Result};
-use myolab_core::analysis::workloop::{time_correct, CycleDef};
+use myolab_core::analysis::workloop::CycleDef;
 use myolab_io::atomic::write_string_atomic;
 use myolab_io::lever::{self, Corrections, LeverTrace, WorkloopOptions};
 use myolab_io::output::{Outputs, StagedDir};
+use myolab_pipeline::analyze;
 use myolab_report::{Figure, Panel, Series};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -183,31 +184,25 @@ pub fn analyze_cmd(kind: &AnalyzeKind) -> Result<()> {
 }
 
 /// The recordings named by `inputs` (folders expanded), checked against the outputs before
-/// any is read, read with the corrections, warnings shown, and each analysed.
-fn read_and_analyse<R>(
+/// any is read.
+fn files_checked(
     inputs: &[PathBuf],
-    corr: &CorrectionArgs,
     out: Option<&Path>,
     plot: Option<&Path>,
-    analyse: impl Fn(&LeverTrace) -> Result<R, myolab_io::IoError>,
-) -> Result<(Vec<PathBuf>, Vec<LeverTrace>, Vec<R>)> {
-    let files = lever::expand_inputs(inputs)?;
+) -> Result<Vec<PathBuf>> {
+    let files = analyze::expand(inputs)?;
     Outputs::new()
         .reads_all("recording", &files)
         .maybe_dir("--out", out)
         .maybe_dir("--plot", plot)
         .check()?;
-    let c = corr.get();
-    let (mut traces, mut results) = (Vec::new(), Vec::new());
-    for f in &files {
-        let t = LeverTrace::read(f, c)?;
-        for w in &t.warnings {
-            eprintln!("warning: {}: {w}", f.display());
-        }
-        results.push(analyse(&t)?);
-        traces.push(t);
+    Ok(files)
+}
+
+fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
     }
-    Ok((files, traces, results))
 }
 
 fn isometric(
@@ -220,12 +215,13 @@ fn isometric(
 ) -> Result<()> {
     let rising = percents("--rising", rising)?;
     let relaxing = relaxing.map(|r| percents("--relaxing", r)).transpose()?;
-    let (_, traces, results) = read_and_analyse(inputs, corr, None, plot, |t| {
-        lever::isometric(t, &rising, relaxing.as_deref())
-    })?;
+    let files = files_checked(inputs, None, plot)?;
+    let batch = analyze::isometric(&files, corr.get(), &rising, relaxing.as_deref())?;
+    warn(&batch.warnings);
+    let (traces, results) = (&batch.traces, &batch.results);
     if let Some(dir) = plot {
         let staged = StagedDir::begin(dir, "analyze isometric --plot")?;
-        for (t, r) in traces.iter().zip(&results) {
+        for (t, r) in traces.iter().zip(results) {
             let marks: Vec<f64> = std::iter::once(r.stimulus_time_s)
                 .chain(std::iter::once(r.peak_time_s))
                 .chain(r.rising.iter().chain(&r.relaxing).map(|p| p.time_s))
@@ -267,14 +263,12 @@ fn isometric(
         staged.commit()?;
     }
     if json {
-        let v = if results.len() == 1 {
-            serde_json::to_value(&results[0])?
-        } else {
-            serde_json::json!({ "files": results })
-        };
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&analyze::isometric_json(&batch))?
+        );
     } else {
-        for r in &results {
+        for r in results {
             println!(
                 "{}: stimulus at {:.4} s ({:.3} mN), peak {:.3} mN at {:.4} s, time to peak {:.4} s{}",
                 r.file,
@@ -300,15 +294,6 @@ fn isometric(
     Ok(())
 }
 
-/// A file's modification time, s since the Unix epoch (workloopR's `mtime`).
-fn mtime(p: &Path) -> f64 {
-    std::fs::metadata(p)
-        .and_then(|m| m.modified())
-        .ok()
-        .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-        .map_or(f64::NAN, |d| d.as_secs_f64())
-}
-
 #[allow(clippy::too_many_arguments)]
 fn workloop(
     inputs: &[PathBuf],
@@ -319,17 +304,10 @@ fn workloop(
     plot: Option<&Path>,
     json: bool,
 ) -> Result<()> {
-    let (files, traces, results) =
-        read_and_analyse(inputs, corr, out, plot, |t| lever::workloop(t, opts))?;
-    let times: Vec<f64> = files.iter().map(|f| mtime(f)).collect();
-    let work: Vec<f64> = results.iter().map(|r| r.mean_work_j()).collect();
-    let power: Vec<f64> = results.iter().map(|r| r.mean_power_w()).collect();
-    let (cw, cp) = (time_correct(&work, &times), time_correct(&power, &times));
-    let stim = |r: &lever::WorkloopResult| {
-        r.stimulus
-            .map(|(n, hz)| format!("{n} pulses at {hz} Hz"))
-            .unwrap_or_else(|| "-".into())
-    };
+    let files = files_checked(inputs, out, plot)?;
+    let w = analyze::workloop(&files, corr.get(), opts, correct)?;
+    warn(&w.batch.warnings);
+    let (traces, results) = (&w.batch.traces, &w.batch.results);
     let mut csv = String::from("file,stimulus,mean_work_J,mean_power_W,mtime_s");
     let mut md = String::from("| file | stimulus | mean work (J) | mean power (W) | mtime (s) |");
     if correct {
@@ -342,37 +320,29 @@ fn workloop(
     } else {
         "\n|---|---|---|---|---|\n"
     });
-    for (i, r) in results.iter().enumerate() {
+    for row in &w.summary {
         write!(
             csv,
             "{},{},{},{},{}",
-            r.file,
-            stim(r),
-            work[i],
-            power[i],
-            times[i]
+            row.file, row.stimulus, row.mean_work_j, row.mean_power_w, row.mtime_s
         )
         .expect("string");
         write!(
             md,
             "| {} | {} | {:.6e} | {:.6e} | {:.0} |",
-            r.file,
-            stim(r),
-            work[i],
-            power[i],
-            times[i]
+            row.file, row.stimulus, row.mean_work_j, row.mean_power_w, row.mtime_s
         )
         .expect("string");
-        if correct {
-            write!(csv, ",{},{}", cw[i], cp[i]).expect("string");
-            write!(md, " {:.6e} | {:.6e} |", cw[i], cp[i]).expect("string");
+        if let (Some(cw), Some(cp)) = (row.time_corrected_work_j, row.time_corrected_power_w) {
+            write!(csv, ",{cw},{cp}").expect("string");
+            write!(md, " {cw:.6e} | {cp:.6e} |").expect("string");
         }
         csv.push('\n');
         md.push('\n');
     }
     if let Some(dir) = out {
         let staged = StagedDir::begin(dir, "analyze workloop --out")?;
-        for (t, r) in traces.iter().zip(&results) {
+        for (t, r) in traces.iter().zip(results) {
             write_string_atomic(
                 &staged.path().join(format!("{}.csv", r.file)),
                 &r.trace_csv(t),
@@ -384,7 +354,7 @@ fn workloop(
     }
     if let Some(dir) = plot {
         let staged = StagedDir::begin(dir, "analyze workloop --plot")?;
-        for (t, r) in traces.iter().zip(&results) {
+        for (t, r) in traces.iter().zip(results) {
             let (loops, power) = loop_figures(t, r);
             write_string_atomic(
                 &staged.path().join(format!("{}.svg", r.file)),
@@ -398,29 +368,12 @@ fn workloop(
         staged.commit()?;
     }
     if json {
-        let v = if results.len() == 1 {
-            serde_json::to_value(&results[0])?
-        } else {
-            let summary: Vec<_> = results
-                .iter()
-                .enumerate()
-                .map(|(i, r)| {
-                    let mut s = serde_json::json!({
-                        "file": r.file, "stimulus": stim(r),
-                        "mean_work_J": work[i], "mean_power_W": power[i], "mtime_s": times[i],
-                    });
-                    if correct {
-                        s["time_corrected_work_J"] = cw[i].into();
-                        s["time_corrected_power_W"] = cp[i].into();
-                    }
-                    s
-                })
-                .collect();
-            serde_json::json!({ "files": results, "summary": summary })
-        };
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&analyze::workloop_json(&w))?
+        );
     } else {
-        for r in &results {
+        for r in results {
             println!("{} (cycle frequency {} Hz):", r.file, r.cycle_frequency_hz);
             for c in &r.cycles {
                 println!(

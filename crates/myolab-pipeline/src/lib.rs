@@ -10,6 +10,7 @@
 //! `myolab-study` (the runner) → this crate, with `myolab-stats` and `myolab-report` beside. It
 //! prints nothing; it writes only the output folders of the studies it is asked to run.
 
+pub mod analyze;
 pub mod catalogue;
 pub mod characterize;
 pub mod error;
