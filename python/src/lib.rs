@@ -346,6 +346,8 @@ fn characterize(
                     dynamics,
                     length_offset_mm,
                     max_iterations: None,
+                    // standard error, as the studies' progress (a notebook shows it)
+                    progress: Some(|s| eprintln!("{s}")),
                 },
             )?;
             c.check(accept_poor_fit)?;

@@ -75,6 +75,7 @@ pub fn characterize_cmd(
             dynamics,
             length_offset_mm,
             max_iterations: None,
+            progress: Some(|s| eprintln!("{s}")),
         },
     )?;
     if let Err(refused) = c.check(accept_poor_fit) {

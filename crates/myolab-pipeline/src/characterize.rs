@@ -57,6 +57,9 @@ pub struct Options {
     /// which the fibre is at l_opt with the tendon at its slack length.
     pub length_offset_mm: Option<f64>,
     pub max_iterations: Option<usize>,
+    /// Told each stage as it starts (the CLI prints it on standard error); the pipeline
+    /// itself prints nothing.
+    pub progress: Option<fn(&str)>,
 }
 
 impl Default for Options {
@@ -66,6 +69,7 @@ impl Default for Options {
             dynamics: Dynamics::FirstOrder,
             length_offset_mm: None,
             max_iterations: None,
+            progress: None,
         }
     }
 }
@@ -438,6 +442,7 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
             }
         }
         freed.extend(free.iter().cloned());
+        tell(opts, name, rs.len(), free.len());
         let (fitted, problem) = if free.iter().any(|f| f.0 == "pulse_width_s") {
             // the twitch's and tetanus's fusion trade the active-state width against τ_act and
             // F_max: the cost has more than one valley, so start from three widths
@@ -481,6 +486,7 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
         // stage fits F_max and activation under the preset's force-velocity curve): the
         // joint fit runs from the stages' end and from the data-driven start, and keeps the
         // lower cost
+        tell(opts, "joint", rs.len(), free.len());
         let staged = fit_stage(&params, offset, &activation, &rs, &free, lm)?;
         let (p0, o0, a0) = start_point;
         let fresh = fit_stage(&p0, o0, &a0, &rs, &free, lm)?;
@@ -570,6 +576,14 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
         assumed,
         warnings,
     })
+}
+
+fn tell(opts: &Options, stage: &str, recordings: usize, parameters: usize) {
+    if let Some(p) = opts.progress {
+        p(&format!(
+            "stage {stage}: {recordings} recording(s), {parameters} free parameter(s)…"
+        ));
+    }
 }
 
 fn fit_stage(

@@ -200,6 +200,70 @@ fn a_twitch_a_tetanus_and_a_work_loop_recover_the_muscle_within_two_standard_err
 }
 
 #[test]
+fn isometric_recordings_at_two_lengths_determine_the_length_offset() {
+    // the first recording sits 4 mm below the optimum: the assumed offset starts 4 mm off.
+    // A work loop determines v_max: with it assumed at the preset's 4.65 (the truth is 6),
+    // the isometric rises alone pull the offset 0.09 mm (40 SE) off, an error that the
+    // standard errors, which assume the rest of the model right, cannot show.
+    let dir = tempfile::tempdir().unwrap();
+    let tet = |name: &str, l: f64, seed| {
+        load(&record(
+            dir.path(),
+            name,
+            RATE_HZ,
+            0.5,
+            move |_| l,
+            &train(0.02, 200.0, 60),
+            seed,
+        ))
+    };
+    let recs = vec![
+        load(&record(
+            dir.path(),
+            "twitch-short",
+            RATE_HZ,
+            0.3,
+            |_| -4.0,
+            &[0.02],
+            21,
+        )),
+        tet("tetanus-short", -4.0, 22),
+        tet("tetanus-long", 2.0, 23),
+        load(&work_loop(dir.path(), RATE_HZ, 4, 25)),
+    ];
+    let c = characterize(&recs, &Options::default()).unwrap();
+    let e = c
+        .report
+        .estimates
+        .iter()
+        .find(|e| e.name == "length_offset_mm")
+        .expect("the offset is fitted");
+    assert!((e.initial - (truth().length_offset_mm + 4.0)).abs() < 1e-9);
+    let z = (e.value - truth().length_offset_mm) / e.std_error;
+    assert!(z.abs() <= 2.0, "offset {} ± {}", e.value, e.std_error);
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    assert!(!c.assumed.iter().any(|a| a.name == "length_offset_mm"));
+}
+
+#[test]
+fn a_given_length_offset_is_kept_and_reported_as_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let recs = vec![load(&work_loop(dir.path(), RATE_HZ, 4, 24))];
+    let opts = Options {
+        length_offset_mm: Some(64.5),
+        ..Options::default()
+    };
+    let c = characterize(&recs, &opts).unwrap();
+    assert_eq!(c.muscle.length_offset_mm, 64.5);
+    let a = c
+        .assumed
+        .iter()
+        .find(|a| a.name == "length_offset_mm")
+        .unwrap();
+    assert!(a.determined_by.contains("given"));
+}
+
+#[test]
 fn a_single_twitch_cannot_tell_f_max_from_the_active_state_and_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let recs = vec![load(&twitch(dir.path(), RATE_HZ, 4))];
