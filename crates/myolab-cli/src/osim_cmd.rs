@@ -6,10 +6,10 @@
 
 use anyhow::{bail, Context, Result};
 use myolab_core::integrate::DormandPrince;
-use myolab_core::model::degroote::DeGroote;
-use myolab_core::model::millard::Millard;
-use myolab_core::model::opensim_common::{OpenSimMuscle, OpenSimOde};
-use myolab_core::model::thelen::Thelen;
+use myolab_core::model::opensim::common::{OpenSimMuscle, OpenSimOde};
+use myolab_core::model::opensim::degroote::DeGroote;
+use myolab_core::model::opensim::millard::Millard;
+use myolab_core::model::opensim::thelen::Thelen;
 use myolab_io::atomic::{write_atomic, write_string_atomic};
 use myolab_io::osim::{read_any, AnyOsimMuscle};
 use myolab_report::{Figure, Panel, Series};

@@ -129,11 +129,11 @@ fn benches(c: &mut Criterion) {
     // OpenSim's three muscles on the reference harness's sine (elastic tendon), Dormand-Prince
     // with dense output at rtol 1e-6, the tendon force at every 1 ms sample
     use myolab_core::integrate::DormandPrince;
-    use myolab_core::model::degroote::DeGroote;
-    use myolab_core::model::millard::{Millard, MillardParams};
-    use myolab_core::model::opensim_common::{OpenSimMuscle, OpenSimOde};
-    use myolab_core::model::thelen::Thelen;
-    let thelen = Thelen::new(myolab_core::model::thelen::ThelenParams {
+    use myolab_core::model::opensim::common::{OpenSimMuscle, OpenSimOde};
+    use myolab_core::model::opensim::degroote::DeGroote;
+    use myolab_core::model::opensim::millard::{Millard, MillardParams};
+    use myolab_core::model::opensim::thelen::Thelen;
+    let thelen = Thelen::new(myolab_core::model::opensim::thelen::ThelenParams {
         deactivation_time_constant: 0.06,
         ..Default::default()
     })

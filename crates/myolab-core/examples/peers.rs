@@ -9,11 +9,11 @@
 //! reference| over the 1 ms samples. Usage: peers REFERENCE_DIR OUT.json
 
 use myolab_core::integrate::{DormandPrince, Integrator, Rk4};
-use myolab_core::model::degroote::{DeGroote, DeGrooteParams};
-use myolab_core::model::millard::{Millard, MillardParams};
 use myolab_core::model::mujoco::{euler_rollout, MujocoMuscle};
-use myolab_core::model::opensim_common::{OpenSimMuscle, OpenSimOde};
-use myolab_core::model::thelen::{Thelen, ThelenParams};
+use myolab_core::model::opensim::common::{OpenSimMuscle, OpenSimOde};
+use myolab_core::model::opensim::degroote::{DeGroote, DeGrooteParams};
+use myolab_core::model::opensim::millard::{Millard, MillardParams};
+use myolab_core::model::opensim::thelen::{Thelen, ThelenParams};
 use std::f64::consts::PI;
 use std::time::Instant;
 

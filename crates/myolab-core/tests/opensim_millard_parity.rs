@@ -10,7 +10,7 @@
 //! (residual up to 1e-10 of F_max, so 1e-8 relative). Each run starts from OpenSim's initial
 //! state; myolab's own static equilibrium is checked against that state separately.
 
-use myolab_core::model::millard::*;
+use myolab_core::model::opensim::millard::*;
 use std::f64::consts::PI;
 
 mod common;

@@ -8,7 +8,7 @@
 //! checked against it. The sine cases start moving; OpenSim's velocity-sharing initialisation,
 //! reproduced step by step, gives its initial fibre length to 1e-12 m.
 
-use myolab_core::model::thelen::*;
+use myolab_core::model::opensim::thelen::*;
 
 mod common;
 use common::{col, isostep_excitation};

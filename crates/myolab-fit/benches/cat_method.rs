@@ -65,6 +65,7 @@ fn herzog_problem() -> HillFit {
     HillFit {
         base,
         length_offset_mm: 65.0,
+        stimulus_activation: None,
         free: vec![
             free("f_max_n", Bound::Positive, 25.0),
             free("fl_omega", Bound::Interval(0.3, 3.0), 1.26),

@@ -6,9 +6,9 @@
 //! omits takes OpenSim 4.6's default, and its name is listed in `defaulted`.
 
 use crate::IoError;
-use myolab_core::model::degroote::DeGrooteParams;
-use myolab_core::model::millard::MillardParams;
-use myolab_core::model::thelen::ThelenParams;
+use myolab_core::model::opensim::degroote::DeGrooteParams;
+use myolab_core::model::opensim::millard::MillardParams;
+use myolab_core::model::opensim::thelen::ThelenParams;
 use std::path::{Path, PathBuf};
 
 /// One muscle read from an `.osim` file.
@@ -501,7 +501,7 @@ mod tests {
         assert!(!m
             .defaulted
             .contains(&"TendonForceLengthCurve.strain_at_one_norm_force"));
-        myolab_core::model::millard::Millard::new(p).unwrap();
+        myolab_core::model::opensim::millard::Millard::new(p).unwrap();
         // any class, by name
         let any = parse_any(Path::new("m.osim"), MILLARD, Some("sol")).unwrap();
         assert_eq!(any.class(), "Thelen2003Muscle");

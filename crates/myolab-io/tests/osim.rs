@@ -33,7 +33,7 @@ fn the_reference_osim_file_gives_the_parity_parameters() {
         (0.1, 0.6, 0.049)
     );
     assert!(m.defaulted.contains(&"activation_dynamics_smoothing"));
-    myolab_core::model::degroote::DeGroote::new(q).unwrap();
+    myolab_core::model::opensim::degroote::DeGroote::new(q).unwrap();
 }
 
 fn reference(name: &str) -> std::path::PathBuf {
@@ -44,7 +44,7 @@ fn reference(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn every_reference_osim_file_gives_the_parameters_its_parity_test_uses() {
-    use myolab_core::model::{degroote::*, millard::*, thelen::*};
+    use myolab_core::model::opensim::{degroote::*, millard::*, thelen::*};
     use myolab_io::osim::{read_any, AnyOsimMuscle};
     for (file, pennation) in [
         ("opensim_thelen_isostep.osim", 0.0),

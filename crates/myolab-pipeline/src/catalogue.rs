@@ -123,7 +123,7 @@ pub fn models() -> Vec<ModelDoc> {
             source: "Thelen 2003, J Biomech Eng 125:70; OpenSim 4.6 (equal to its outputs, tests/opensim_thelen_parity.rs)",
             state: "activation, fiber_length_m",
             presets: vec![],
-            parameters: opensim_params(serde_json::to_value(myolab_core::model::thelen::ThelenParams::default()).unwrap_or_default()),
+            parameters: opensim_params(serde_json::to_value(myolab_core::model::opensim::thelen::ThelenParams::default()).unwrap_or_default()),
         },
         ModelDoc {
             kind: "Millard2012EquilibriumMuscle",
@@ -131,7 +131,7 @@ pub fn models() -> Vec<ModelDoc> {
             source: "Millard et al. 2013, J Biomech Eng 135:021005; OpenSim 4.6 (tests/opensim_millard_parity.rs)",
             state: "activation, fiber_length_m",
             presets: vec![],
-            parameters: opensim_params(serde_json::to_value(myolab_core::model::millard::MillardParams::default()).unwrap_or_default()),
+            parameters: opensim_params(serde_json::to_value(myolab_core::model::opensim::millard::MillardParams::default()).unwrap_or_default()),
         },
         ModelDoc {
             kind: "DeGrooteFregly2016Muscle",
@@ -139,7 +139,7 @@ pub fn models() -> Vec<ModelDoc> {
             source: "De Groote et al. 2016, Ann Biomed Eng 44:2922; OpenSim 4.6 (tests/opensim_degroote_parity.rs)",
             state: "activation, normalized_tendon_force",
             presets: vec![],
-            parameters: opensim_params(serde_json::to_value(myolab_core::model::degroote::DeGrooteParams::default()).unwrap_or_default()),
+            parameters: opensim_params(serde_json::to_value(myolab_core::model::opensim::degroote::DeGrooteParams::default()).unwrap_or_default()),
         },
     ]
 }

@@ -3,17 +3,21 @@
 //! A model's state is a small array (`N` entries). What holds the far end of the muscle is
 //! a [`Drive`]: a prescribed muscle(-tendon) length or a prescribed force (the isotonic
 //! phase of the servo lever).
+//!
+//! The folders are the families:
+//! - [`seed`]: the two papers' models (the cat-soleus two-element model, the stick-insect
+//!   four-element model) and their presets, re-exported here as `model::two_element`,
+//!   `model::four_element`, `model::presets`;
+//! - [`opensim`] and [`mujoco`]: the peers' muscles, reimplemented to match their references
+//!   (OpenSim 4.6's Thelen, Millard and De Groote muscles; MuJoCo's muscle functions);
+//! - [`huxley`]: the cross-bridge muscle that is the Perreault study's virtual truth.
 
-pub mod degroote;
-pub mod four_element;
 pub mod huxley;
-pub mod millard;
 pub mod mujoco;
-pub mod opensim_common;
-pub mod opensim_elements;
-pub mod presets;
-pub mod thelen;
-pub mod two_element;
+pub mod opensim;
+pub mod seed;
+
+pub use seed::{four_element, presets, two_element};
 
 pub use four_element::{FourElement, FourElementMassless, FourElementParams, MassReading};
 pub use two_element::{TwoElement, TwoElementParams};

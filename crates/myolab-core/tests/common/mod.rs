@@ -115,12 +115,12 @@ pub fn check_fiber_length_trajectory(
     file: &str,
     header: &[String],
     rows: &[Vec<f64>],
-    muscle: &dyn myolab_core::model::opensim_common::OpenSimMuscle,
+    muscle: &dyn myolab_core::model::opensim::common::OpenSimMuscle,
     excitation: impl Fn(f64) -> f64 + Copy,
     length: impl Fn(f64) -> f64 + Copy,
 ) -> f64 {
     let (a, lm) = (col(header, "activation"), col(header, "fiber_length"));
-    let mut ode = myolab_core::model::opensim_common::OpenSimOde {
+    let mut ode = myolab_core::model::opensim::common::OpenSimOde {
         muscle,
         excitation,
         kinematics: |t| (length(t), 0.0),

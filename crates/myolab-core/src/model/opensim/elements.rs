@@ -6,11 +6,11 @@
 //! Units are OpenSim's normalised ones: fibre length / optimal fibre length, fibre velocity /
 //! (max_contraction_velocity · optimal fibre length), tendon length / tendon slack length,
 //! forces / max isometric force. The equations are those of the model modules
-//! (`thelen.rs`, `millard.rs`, `degroote.rs`), which these types call; the inverses
+//! (`thelen.rs`, `millard_curves.rs`, `degroote.rs`), which these types call; the inverses
 //! (`length_at`, `velocity_at`) are closed forms where the curve has one, and the exchanged
 //! Bézier curve for Millard's.
 
-use super::{degroote, millard, thelen};
+use super::{degroote, millard_curves as millard, thelen};
 use crate::element::bezier::SegmentedBezier;
 use crate::element::{Elastic, Eval, ForceLength, ForceVelocity, InvertibleForceVelocity};
 use crate::ParamError;

@@ -26,7 +26,7 @@
 //! between fibre and tendon by their stiffnesses, is reproduced step for step in
 //! [`Thelen::opensim_initial_fiber_length`].
 
-use super::opensim_common::FixedWidthPennation;
+use super::common::{FixedWidthPennation, MuscleOutputs, OpenSimMuscle};
 use crate::{positive, ParamError};
 use serde::{Deserialize, Serialize};
 
@@ -87,9 +87,9 @@ fn default_maximum_pennation_angle() -> f64 {
 }
 
 /// Activation rate (1/s): OpenSim's first-order activation dynamics
-/// ([`super::opensim_common::first_order_activation_rate`]).
+/// ([`super::common::first_order_activation_rate`]).
 pub fn activation_derivative(a: f64, u: f64, p: &ThelenParams) -> f64 {
-    super::opensim_common::first_order_activation_rate(
+    super::common::first_order_activation_rate(
         a,
         u,
         p.activation_time_constant,
@@ -355,7 +355,7 @@ impl Thelen {
             .max(1e-6 * p.optimal_fiber_length)
             * (1.0 + 1e-9);
         let hi = (l - p.tendon_slack_length).max(lo) + p.optimal_fiber_length;
-        super::bisect(lo, hi, g)
+        crate::model::bisect(lo, hi, g)
     }
 
     /// OpenSim 4.6's initial fibre length (`Thelen2003Muscle::initMuscleState`, called by
@@ -470,6 +470,38 @@ impl Thelen {
         } else {
             None
         }
+    }
+}
+
+impl OpenSimMuscle for Thelen {
+    fn tendon_force(&self, y: &[f64; 2], l: f64) -> f64 {
+        Thelen::tendon_force(self, y[1], l)
+    }
+    fn class(&self) -> &'static str {
+        "Thelen2003Muscle"
+    }
+    fn second_state(&self) -> &'static str {
+        "fiber_length"
+    }
+    fn initial_state(&self, a0: f64, l: f64, v: f64) -> Option<[f64; 2]> {
+        Some([a0, self.opensim_initial_fiber_length(a0, l, v)?])
+    }
+    fn derivative(&self, y: &[f64; 2], u: f64, l: f64, _v: f64) -> [f64; 2] {
+        [
+            activation_derivative(y[0], u, &self.p),
+            self.state(y[0], y[1], l)
+                .map_or(f64::NAN, |s| s.fiber_velocity),
+        ]
+    }
+    fn outputs(&self, y: &[f64; 2], l: f64, _v: f64) -> Option<MuscleOutputs> {
+        let s = self.state(y[0], y[1], l)?;
+        Some(MuscleOutputs {
+            activation: y[0],
+            fiber_length: s.fiber_length,
+            fiber_velocity: s.fiber_velocity,
+            pennation_angle: s.pennation_angle,
+            tendon_force: s.tendon_force,
+        })
     }
 }
 

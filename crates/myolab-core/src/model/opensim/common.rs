@@ -165,121 +165,15 @@ impl<M: OpenSimMuscle + ?Sized, U: Fn(f64) -> f64, K: Fn(f64) -> (f64, f64)>
     }
 }
 
-impl OpenSimMuscle for super::thelen::Thelen {
-    fn tendon_force(&self, y: &[f64; 2], l: f64) -> f64 {
-        super::thelen::Thelen::tendon_force(self, y[1], l)
-    }
-    fn class(&self) -> &'static str {
-        "Thelen2003Muscle"
-    }
-    fn second_state(&self) -> &'static str {
-        "fiber_length"
-    }
-    fn initial_state(&self, a0: f64, l: f64, v: f64) -> Option<[f64; 2]> {
-        Some([a0, self.opensim_initial_fiber_length(a0, l, v)?])
-    }
-    fn derivative(&self, y: &[f64; 2], u: f64, l: f64, _v: f64) -> [f64; 2] {
-        [
-            super::thelen::activation_derivative(y[0], u, &self.p),
-            self.state(y[0], y[1], l)
-                .map_or(f64::NAN, |s| s.fiber_velocity),
-        ]
-    }
-    fn outputs(&self, y: &[f64; 2], l: f64, _v: f64) -> Option<MuscleOutputs> {
-        let s = self.state(y[0], y[1], l)?;
-        Some(MuscleOutputs {
-            activation: y[0],
-            fiber_length: s.fiber_length,
-            fiber_velocity: s.fiber_velocity,
-            pennation_angle: s.pennation_angle,
-            tendon_force: s.tendon_force,
-        })
-    }
-}
-
-impl OpenSimMuscle for super::millard::Millard {
-    fn tendon_force(&self, y: &[f64; 2], l: f64) -> f64 {
-        super::millard::Millard::tendon_force(self, y[1], l)
-    }
-    fn class(&self) -> &'static str {
-        "Millard2012EquilibriumMuscle"
-    }
-    fn second_state(&self) -> &'static str {
-        "fiber_length"
-    }
-    /// OpenSim's `computeFiberEquilibrium` without velocity: the static equilibrium.
-    fn initial_state(&self, a0: f64, l: f64, _v: f64) -> Option<[f64; 2]> {
-        Some([a0, self.static_equilibrium(a0, l)?])
-    }
-    fn derivative(&self, y: &[f64; 2], u: f64, l: f64, _v: f64) -> [f64; 2] {
-        [
-            self.activation_derivative(y[0], u),
-            self.state(y[0], y[1], l)
-                .map_or(f64::NAN, |s| s.fiber_velocity),
-        ]
-    }
-    fn outputs(&self, y: &[f64; 2], l: f64, _v: f64) -> Option<MuscleOutputs> {
-        let s = self.state(y[0], y[1], l)?;
-        Some(MuscleOutputs {
-            activation: y[0],
-            fiber_length: s.fiber_length,
-            fiber_velocity: s.fiber_velocity,
-            pennation_angle: s.pennation_angle,
-            tendon_force: s.tendon_force,
-        })
-    }
-}
-
-impl OpenSimMuscle for super::degroote::DeGroote {
-    fn tendon_force(&self, y: &[f64; 2], _l: f64) -> f64 {
-        y[1] * self.p.max_isometric_force
-    }
-    fn class(&self) -> &'static str {
-        "DeGrooteFregly2016Muscle"
-    }
-    fn second_state(&self) -> &'static str {
-        "normalized_tendon_force"
-    }
-    fn initial_state(&self, a0: f64, l: f64, v: f64) -> Option<[f64; 2]> {
-        Some([a0, self.equilibrium_tendon_force(a0, l, v)?])
-    }
-    fn derivative(&self, y: &[f64; 2], u: f64, l: f64, v: f64) -> [f64; 2] {
-        let p = &self.p;
-        [
-            super::degroote::activation_derivative(
-                y[0],
-                u,
-                p.activation_time_constant,
-                p.deactivation_time_constant,
-                p.activation_dynamics_smoothing,
-            ),
-            self.state(y[0], y[1], l, v)
-                .map_or(f64::NAN, |s| s.norm_tendon_force_derivative),
-        ]
-    }
-    fn outputs(&self, y: &[f64; 2], l: f64, v: f64) -> Option<MuscleOutputs> {
-        let s = self.state(y[0], y[1], l, v)?;
-        Some(MuscleOutputs {
-            activation: y[0],
-            fiber_length: s.fiber_length,
-            fiber_velocity: s.norm_fiber_velocity
-                * self.p.max_contraction_velocity
-                * self.p.optimal_fiber_length,
-            pennation_angle: s.pennation_angle,
-            tendon_force: s.tendon_force,
-        })
-    }
-}
-
 #[cfg(test)]
 mod muscle_tests {
     use super::*;
 
     #[test]
     fn the_cheap_tendon_force_is_the_full_one() {
-        let th = crate::model::thelen::Thelen::new(Default::default()).unwrap();
-        let mi = crate::model::millard::Millard::new(Default::default()).unwrap();
-        let dg = crate::model::degroote::DeGroote::new(Default::default()).unwrap();
+        let th = crate::model::opensim::thelen::Thelen::new(Default::default()).unwrap();
+        let mi = crate::model::opensim::millard::Millard::new(Default::default()).unwrap();
+        let dg = crate::model::opensim::degroote::DeGroote::new(Default::default()).unwrap();
         let muscles: [&dyn OpenSimMuscle; 3] = [&th, &mi, &dg];
         for m in muscles {
             for (y, l, v) in [([0.5, 0.095], 0.3, 0.1), ([0.2, 0.3], 0.29, -0.05)] {

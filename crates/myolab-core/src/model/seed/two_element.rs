@@ -1,12 +1,12 @@
 //! The two-element Hill model of Perreault, Heckman & Sandercock (cat soleus): a contractile
 //! element (CE) in series with a piecewise-exponential series-elastic element (SE).
 
-use super::{bisect, solve_bracketed, Drive, ForceUnit, MuscleModel, ParamInfo};
 use crate::element::elastic::{PiecewiseExponentialSpring, SlackExponentialSpring};
 use crate::element::force_length::OttenForceLength;
 use crate::element::force_velocity::HillForceVelocity;
 use crate::element::table::{HermiteTable, Tabulable};
 use crate::element::{Elastic, Eval, ForceLength, ForceVelocity, InvertibleForceVelocity};
+use crate::model::{bisect, solve_bracketed, Drive, ForceUnit, MuscleModel, ParamInfo};
 use crate::{non_negative, positive, ParamError, SimError};
 use serde::{Deserialize, Serialize};
 

@@ -2,7 +2,7 @@
 //! papers do not print and that myolab chose (documented in `docs/models.md`); every value
 //! can be overridden in an experiment file.
 
-use super::{FourElementParams, ParamInfo, TwoElementParams};
+use crate::model::{FourElementParams, ParamInfo, TwoElementParams};
 
 /// Pennation angle of cat soleus (deg).
 const CAT_PENNATION_DEG: f64 = 7.0;

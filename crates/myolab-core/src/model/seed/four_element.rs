@@ -2,12 +2,12 @@
 //! (CE) ∥ parallel elastic element (PE) ∥ damper (DP), in series with a series elastic
 //! element (SE); the line D between the parallel group and the SE carries a mass.
 
-use super::{bisect, Drive, ForceUnit, MuscleModel, ParamInfo};
 use crate::element::damping::AsymmetricDamper;
 use crate::element::elastic::{ExponentialSpring, QuadraticSpring};
 use crate::element::force_length::{BluemelForceLength, BluemelForceLengthAt};
 use crate::element::force_velocity::{BluemelForceVelocity, BluemelForceVelocityAt};
 use crate::element::{ActivationDependent, Damping, Elastic, ForceLength, ForceVelocity};
+use crate::model::{bisect, Drive, ForceUnit, MuscleModel, ParamInfo};
 use crate::{positive, ParamError, SimError};
 use serde::{Deserialize, Serialize};
 

@@ -20,6 +20,7 @@
 //! than return an infinite velocity (the caller's excitation keeps `a > 0`). Fibre damping and
 //! the implicit tendon mode are not implemented.
 
+use super::common::{MuscleOutputs, OpenSimMuscle};
 use crate::ParamError;
 
 /// Curve constants of the published model (hard-coded in OpenSim).
@@ -266,7 +267,48 @@ impl DeGroote {
                 * cos_phi
                 - ft
         };
-        super::bisect(1e-12, 5.0, g)
+        crate::model::bisect(1e-12, 5.0, g)
+    }
+}
+
+impl OpenSimMuscle for DeGroote {
+    fn tendon_force(&self, y: &[f64; 2], _l: f64) -> f64 {
+        y[1] * self.p.max_isometric_force
+    }
+    fn class(&self) -> &'static str {
+        "DeGrooteFregly2016Muscle"
+    }
+    fn second_state(&self) -> &'static str {
+        "normalized_tendon_force"
+    }
+    fn initial_state(&self, a0: f64, l: f64, v: f64) -> Option<[f64; 2]> {
+        Some([a0, self.equilibrium_tendon_force(a0, l, v)?])
+    }
+    fn derivative(&self, y: &[f64; 2], u: f64, l: f64, v: f64) -> [f64; 2] {
+        let p = &self.p;
+        [
+            activation_derivative(
+                y[0],
+                u,
+                p.activation_time_constant,
+                p.deactivation_time_constant,
+                p.activation_dynamics_smoothing,
+            ),
+            self.state(y[0], y[1], l, v)
+                .map_or(f64::NAN, |s| s.norm_tendon_force_derivative),
+        ]
+    }
+    fn outputs(&self, y: &[f64; 2], l: f64, v: f64) -> Option<MuscleOutputs> {
+        let s = self.state(y[0], y[1], l, v)?;
+        Some(MuscleOutputs {
+            activation: y[0],
+            fiber_length: s.fiber_length,
+            fiber_velocity: s.norm_fiber_velocity
+                * self.p.max_contraction_velocity
+                * self.p.optimal_fiber_length,
+            pennation_angle: s.pennation_angle,
+            tendon_force: s.tendon_force,
+        })
     }
 }
 
