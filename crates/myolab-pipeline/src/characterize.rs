@@ -448,7 +448,7 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
             // F_max: the cost has more than one valley, so start from three widths
             let mut best: Option<(HillFitted, HillFit)> = None;
             for k in [0.5, 1.0, 2.0] {
-                let w = k * activation.pulse_width_s;
+                let w = k * activation.pulse_width_s();
                 let a = activation
                     .with("pulse_width_s", w)
                     .expect("every kind has a width")?;

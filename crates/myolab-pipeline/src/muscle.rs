@@ -285,20 +285,20 @@ pub enum ActivationFile {
 
 impl From<&StimulusActivation> for ActivationFile {
     fn from(a: &StimulusActivation) -> Self {
-        match a.dynamics {
+        match a.dynamics() {
             StimulusDynamics::FirstOrder {
                 tau_act_s,
                 tau_deact_s,
             } => ActivationFile::FirstOrder {
                 tau_act_s,
                 tau_deact_s,
-                pulse_width_s: a.pulse_width_s,
-                emd_s: a.emd_s,
+                pulse_width_s: a.pulse_width_s(),
+                emd_s: a.emd_s(),
             },
             StimulusDynamics::LowPass { tau_s } => ActivationFile::LowPass {
                 tau_s,
-                pulse_width_s: a.pulse_width_s,
-                emd_s: a.emd_s,
+                pulse_width_s: a.pulse_width_s(),
+                emd_s: a.emd_s(),
             },
         }
     }

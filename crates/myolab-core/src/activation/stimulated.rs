@@ -28,17 +28,29 @@ pub enum StimulusDynamics {
 /// fused tetanus. (A free gain would be confounded exactly with `F_max`: the response is
 /// linear in the gain.) The electromechanical delay `EMD` (`emd_s`) shifts every stimulus
 /// later. Pulses that overlap merge. Pulse edges are exact (not snapped to a grid), so a
-/// fitted delay or width moves the activation continuously, down to any finite-difference step. This is the constant-τ activation of Zajac (1989) fed by
-/// the pulse raster of Blümel et al. (2012); the parameterisation (active-state width, delay)
-/// is myolab's, documented in `docs/characterize.md`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// fitted delay or width moves the activation continuously, down to any finite-difference
+/// step. This is the constant-τ activation of Zajac (1989) fed by the pulse raster of Blümel
+/// et al. (2012); the parameterisation (active-state width, delay) is myolab's, documented in
+/// `docs/characterize.md`. Built only by [`Self::new`] (checked); the muscle file's
+/// `[activation]` table is read through that constructor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StimulusActivation {
-    pub dynamics: StimulusDynamics,
-    pub emd_s: f64,
-    pub pulse_width_s: f64,
+    dynamics: StimulusDynamics,
+    emd_s: f64,
+    pulse_width_s: f64,
 }
 
 impl StimulusActivation {
+    pub fn dynamics(&self) -> StimulusDynamics {
+        self.dynamics
+    }
+    pub fn emd_s(&self) -> f64 {
+        self.emd_s
+    }
+    pub fn pulse_width_s(&self) -> f64 {
+        self.pulse_width_s
+    }
+
     /// The names [`Self::get`] and [`Self::with`] take, for this activation's kind.
     pub fn names(&self) -> &'static [&'static str] {
         match self.dynamics {
