@@ -142,21 +142,42 @@ impl Characterization {
         self.report.check(accept_poor_fit)
     }
 
-    /// The object `characterize --json` prints (and Python's `characterize` returns).
+    /// The report's tables, as the muscle file's `[characterize]` holds them.
+    fn view(&self) -> ReportView<'_> {
+        ReportView {
+            preset: &self.preset,
+            force: "above_rest",
+            recordings: &self.recordings,
+            stages: &self.stages,
+            determined_by: &self.determined_by,
+            assumed: &self.assumed,
+            warnings: &self.warnings,
+        }
+    }
+
+    /// The object `characterize --json` prints (and Python's `characterize` returns): the
+    /// `[characterize]` tables with the muscle and the joint fit's report.
     pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "preset": self.preset,
-            "force": "above_rest",
-            "length_offset_mm": self.muscle.length_offset_mm,
-            "activation": crate::muscle::ActivationFile::from(&self.muscle.activation),
-            "parameters": self.muscle.model.params(),
-            "fit": self.report,
-            "stages": self.stages,
-            "recordings": self.recordings,
-            "determined_by": self.determined_by,
-            "assumed": self.assumed,
-            "warnings": self.warnings,
-        })
+        let mut v = serde_json::to_value(self.view()).expect("the report serialises");
+        let o = v.as_object_mut().expect("a struct is an object");
+        o.insert(
+            "length_offset_mm".into(),
+            self.muscle.length_offset_mm.into(),
+        );
+        o.insert(
+            "activation".into(),
+            serde_json::to_value(crate::muscle::ActivationFile::from(&self.muscle.activation))
+                .expect("serialises"),
+        );
+        o.insert(
+            "parameters".into(),
+            serde_json::to_value(self.muscle.model.params()).expect("serialises"),
+        );
+        o.insert(
+            "fit".into(),
+            serde_json::to_value(&self.report).expect("serialises"),
+        );
+        v
     }
 
     /// The text of the muscle file, characterized from `recordings`.
@@ -179,39 +200,23 @@ impl Characterization {
         )
     }
 
-    /// The `[characterize]` table of the muscle file.
+    /// The `[characterize]` table of the muscle file (TOML writes a non-finite number as
+    /// `nan`/`inf`).
     pub fn table(&self) -> toml::Value {
-        let v = serde_json::json!({
-            "preset": self.preset,
-            "force": "above_rest",
-            "recordings": self.recordings,
-            "stages": self.stages,
-            "determined_by": self.determined_by,
-            "assumed": self.assumed,
-            "warnings": self.warnings,
-        });
-        json_to_toml(&v)
+        toml::Value::try_from(self.view()).expect("the report serialises to TOML")
     }
 }
 
-/// JSON (from serde) to TOML; non-finite numbers become strings ("nan"), null becomes "".
-fn json_to_toml(v: &serde_json::Value) -> toml::Value {
-    use serde_json::Value as J;
-    match v {
-        J::Null => toml::Value::String(String::new()),
-        J::Bool(b) => toml::Value::Boolean(*b),
-        J::Number(n) => n
-            .as_i64()
-            .map(toml::Value::Integer)
-            .unwrap_or_else(|| toml::Value::Float(n.as_f64().unwrap_or(f64::NAN))),
-        J::String(s) => toml::Value::String(s.clone()),
-        J::Array(a) => toml::Value::Array(a.iter().map(json_to_toml).collect()),
-        J::Object(o) => toml::Value::Table(
-            o.iter()
-                .map(|(k, v)| (k.clone(), json_to_toml(v)))
-                .collect(),
-        ),
-    }
+/// The tables of a characterization's report.
+#[derive(Serialize)]
+struct ReportView<'a> {
+    preset: &'a str,
+    force: &'static str,
+    recordings: &'a [RecordingFit],
+    stages: &'a [Stage],
+    determined_by: &'a BTreeMap<String, Vec<String>>,
+    assumed: &'a [Assumed],
+    warnings: &'a [String],
 }
 
 /// Data-driven starting values: F_max from the largest developed force, the activation

@@ -179,16 +179,12 @@ pub fn read(path: &Path, map: &ColumnMap) -> Result<MuscleRecording> {
     let (finfo, force) = rec
         .channel(Role::Force)
         .ok_or_else(|| Error::input(path, "the recording has no force channel"))?;
-    let to_n = match finfo.unit.as_str() {
-        "N" => 1.0,
-        "mN" => 1e-3,
-        u => {
-            return Err(Error::input(
-                path,
-                format!("force in `{u}` cannot be converted to N"),
-            ))
-        }
-    };
+    let to_n = crate::recording::newtons_per(&finfo.unit).ok_or_else(|| {
+        Error::input(
+            path,
+            format!("force in `{}` cannot be converted to N", finfo.unit),
+        )
+    })?;
     let (linfo, length) = rec
         .channel(Role::Length)
         .ok_or_else(|| Error::input(path, "the recording has no length channel"))?;

@@ -319,20 +319,15 @@ impl Plan {
             let (finfo, force) = rec.channel(Role::Force).ok_or_else(|| {
                 Error::input(&path, format!("trial `{}` has no force channel", t.name))
             })?;
-            // a unit is a conversion, not an error: the two-element model works in N
-            let to_n = match finfo.unit.as_str() {
-                "N" => 1.0,
-                "mN" => 1e-3,
-                u => {
-                    return Err(Error::input(
-                        &path,
-                        format!(
-                            "trial `{}`: force in `{u}` cannot be converted to N",
-                            t.name
-                        ),
-                    ))
-                }
-            };
+            let to_n = crate::recording::newtons_per(&finfo.unit).ok_or_else(|| {
+                Error::input(
+                    &path,
+                    format!(
+                        "trial `{}`: force in `{}` cannot be converted to N",
+                        t.name, finfo.unit
+                    ),
+                )
+            })?;
             let (_, length) = rec.channel(Role::Length).ok_or_else(|| {
                 Error::input(&path, format!("trial `{}` has no length channel", t.name))
             })?;

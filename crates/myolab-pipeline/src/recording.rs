@@ -57,3 +57,13 @@ pub fn import(path: &Path, map: &ColumnMap, all_channels: bool) -> Result<Import
         warnings: rec.header.warnings,
     })
 }
+
+/// The factor that converts a force in `unit` to newtons, the two-element model's unit (a
+/// unit is a conversion, not an error); `None` for a unit that is not a force myolab knows.
+pub fn newtons_per(unit: &str) -> Option<f64> {
+    match unit {
+        "N" => Some(1.0),
+        "mN" => Some(1e-3),
+        _ => None,
+    }
+}
