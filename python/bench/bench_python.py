@@ -5,6 +5,8 @@
    median of each; goal: overhead under 5 %.
 2. Sweep throughput: N one-second simulations on the local runner (threads) and on a local
    Ray cluster with the same CPUs; goal: Ray at least 80 % of the local runner.
+3. The two studies from an empty store, on the local runner and on the same local Ray
+   cluster (results checked equal); no goal in the issue, reported as the ratio.
 
 Run from the repository root after `pip install ./python` and `pip install 'ray[default]'`:
 
@@ -75,6 +77,36 @@ def throughput(runs: int, cpus: int):
     }
 
 
+def studies(cpus: int):
+    import tempfile
+
+    import ray
+
+    out = {}
+    ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False)
+    try:
+        warm = [{"model.parameters.f_max_n": 20.0}] * (4 * cpus)
+        myolab.sweep(EXPERIMENT, warm, executor="ray", progress=False)  # workers up
+        for name, study in (("bluemel", myolab.study.bluemel), ("perreault", myolab.study.perreault)):
+            with tempfile.TemporaryDirectory() as d:
+                t = time.perf_counter()
+                local = study(os.path.join(d, "local"), threads=cpus)
+                t_local = time.perf_counter() - t
+                t = time.perf_counter()
+                remote = study(os.path.join(d, "ray"), executor="ray")
+                t_ray = time.perf_counter() - t
+            assert local["results"] == remote["results"]
+            out[name] = {
+                "tasks": local["summary"]["tasks_run"],
+                "local_s": t_local,
+                "ray_s": t_ray,
+                "ray_over_local": t_local / t_ray,
+            }
+    finally:
+        ray.shutdown()
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=10_000)
@@ -90,6 +122,7 @@ def main():
             ),
         },
         "sweep_throughput": throughput(a.runs, a.cpus),
+        "studies": studies(a.cpus),
     }
     print(json.dumps(out, indent=2))
 

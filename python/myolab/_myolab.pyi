@@ -1,6 +1,6 @@
 """Type stubs of the native module (Rust, pyo3). Prefer the wrappers in ``myolab``."""
 
-from typing import List, Optional, Tuple
+from typing import Callable, Iterable, List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -108,11 +108,23 @@ def analyze_workloop(
     """(`analyze workloop --json` as JSON text, warnings)."""
 
 def study_bluemel(
-    out: str, config: Optional[str] = None, threads: Optional[int] = None
+    out: str,
+    config: Optional[str] = None,
+    threads: Optional[int] = None,
+    executor: Optional[Callable[[str, str, List[Tuple[str, int, str]]], Iterable[Tuple[int, str, str]]]] = None,
 ) -> Tuple[str, str, List[str]]:
-    """(summary JSON, results-and-statistics JSON, warnings) of `study bluemel`."""
+    """(summary JSON, results-and-statistics JSON, warnings) of `study bluemel`; with
+    `executor`, each batch of pending tasks `(key, seed, spec)` is handed to it, and it yields
+    `(index, key, output_json)` as results arrive."""
 
 def study_perreault(
-    out: str, config: Optional[str] = None, threads: Optional[int] = None
+    out: str,
+    config: Optional[str] = None,
+    threads: Optional[int] = None,
+    executor: Optional[Callable[[str, str, List[Tuple[str, int, str]]], Iterable[Tuple[int, str, str]]]] = None,
 ) -> Tuple[str, str, List[str]]:
-    """(summary JSON, results JSON, warnings) of `study perreault`."""
+    """(summary JSON, results JSON, warnings) of `study perreault`; `executor` as for
+    `study_bluemel`."""
+
+def study_run_tasks(study: str, context: str, specs: List[Tuple[str, int]]) -> List[Tuple[str, str]]:
+    """A remote worker's part of a study: `(key, output_json)` per `(spec, seed)`."""

@@ -19,7 +19,7 @@ from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Dict, List, Optional, Sequence, Union
 
-from . import _myolab
+from . import _myolab, _ray
 
 
 def parameter_sets(parameters: Union[Mapping, Sequence[Mapping]]) -> List[Dict[str, Any]]:
@@ -135,43 +135,21 @@ def sweep(
 
 
 def _run_chunk(src: str, label: str, base: str, is_json: bool, overs: List[str], traces: bool):
-    """Several runs in one Ray task: a task costs about a millisecond of scheduling, as much
-    as a short run, so runs travel in chunks."""
+    """Several runs in one Ray task (see :func:`myolab._ray.chunk_size`)."""
     return [_run_one(src, label, base, is_json, o, traces) for o in overs]
 
 
-def chunk_size(runs: int, cpus: int) -> int:
-    """Runs per Ray task: enough tasks to keep every CPU busy to the end (8 per CPU), at most
-    256 runs each so that progress and failures stay fine-grained."""
-    return max(1, min(256, -(-runs // (8 * max(1, cpus)))))
-
-
 def _run_on_ray(src, label, base, is_json, overs, traces, bar, chunk=None):
-    try:
-        import ray
-    except ImportError as e:  # pragma: no cover - depends on the environment
-        raise _myolab.InputError(
-            "sweep: executor=\"ray\" needs Ray (pip install 'ray[default]')"
-        ) from e
-    if not ray.is_initialized():
-        ray.init()
-    cpus = int(ray.cluster_resources().get("CPU", 1))
-    size = chunk or chunk_size(len(overs), cpus)
+    ray = _ray.connect("sweep")
+    size = chunk or _ray.chunk_size(len(overs), _ray.cpus(ray))
     task = ray.remote(_run_chunk)
     # the experiment text is put in the object store once, not once per task
     src_ref = ray.put(src)
     chunks = [overs[i : i + size] for i in range(0, len(overs), size)]
     refs = [task.remote(src_ref, label, base, is_json, c, traces) for c in chunks]
-    index = {r: i for i, r in enumerate(refs)}
     results: List[Any] = [None] * len(refs)
-    pending = list(refs)
-    while pending:
-        ready, pending = ray.wait(pending, num_returns=1, timeout=None)
-        for r in ready:
-            try:
-                results[index[r]] = ray.get(r)
-            except ray.exceptions.RayTaskError as e:
-                raise e.as_instanceof_cause() from None
-            for _ in chunks[index[r]]:
-                bar.step()
+    for i, out in _ray.as_completed(ray, refs):
+        results[i] = out
+        for _ in chunks[i]:
+            bar.step()
     return [x for chunk_results in results for x in chunk_results]

@@ -279,41 +279,133 @@ fn screen(
     to_json(&report)
 }
 
+/// A [`Remote`](myolab_study::Remote) that hands each batch of pending tasks to a Python
+/// callable, `executor(study, context, pending)` with `pending` a list of `(key, seed, spec)`,
+/// which returns an iterable of `(index, key, output_json)` as results arrive (the Ray
+/// executor of `myolab/study.py`, whose workers call [`study_run_tasks`]). An exception it
+/// raises (an interrupt, a worker's `InputError`) is kept and re-raised as itself once the
+/// runner has stored what came back before it.
+struct PyRemote {
+    executor: Py<PyAny>,
+    error: std::sync::Mutex<Option<PyErr>>,
+}
+
+impl myolab_study::Remote for PyRemote {
+    fn execute(
+        &self,
+        batch: &myolab_study::Batch,
+        done: &mut dyn FnMut(usize, &str, &str) -> Result<(), myolab_study::StudyError>,
+    ) -> Result<(), myolab_study::StudyError> {
+        Python::with_gil(|py| {
+            let fail = |e: PyErr| {
+                let message = e.to_string();
+                *self.error.lock().expect("not poisoned") = Some(e);
+                myolab_study::StudyError::Remote {
+                    key: batch.study.to_string(),
+                    message,
+                }
+            };
+            let pending: Vec<(String, u64, String)> = batch
+                .pending
+                .iter()
+                .map(|p| (p.key.clone(), p.seed, p.spec.clone()))
+                .collect();
+            let results = self
+                .executor
+                .call1(py, (batch.study, batch.context, pending))
+                .map_err(fail)?;
+            for item in results.bind(py).try_iter().map_err(fail)? {
+                let (i, key, output): (usize, String, String) =
+                    item.and_then(|x| x.extract()).map_err(fail)?;
+                done(i, &key, &output)?;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// The execution of a study from Python: local threads, or the Python `executor`.
+fn execution(
+    threads: Option<usize>,
+    executor: Option<Py<PyAny>>,
+) -> (
+    myolab_pipeline::study::Execution,
+    Option<std::sync::Arc<PyRemote>>,
+) {
+    let remote = executor.map(|executor| {
+        std::sync::Arc::new(PyRemote {
+            executor,
+            error: std::sync::Mutex::new(None),
+        })
+    });
+    let execution = myolab_pipeline::study::Execution {
+        threads,
+        progress: true,
+        remote: remote
+            .clone()
+            .map(|r| r as std::sync::Arc<dyn myolab_study::Remote>),
+    };
+    (execution, remote)
+}
+
+/// A study's error: the executor's own exception when it raised one, else an `InputError`.
+fn study_error(e: myolab_pipeline::Error, remote: Option<std::sync::Arc<PyRemote>>) -> PyErr {
+    remote
+        .and_then(|r| r.error.lock().expect("not poisoned").take())
+        .unwrap_or_else(|| input_error(e))
+}
+
 /// `study bluemel`: runs the study into `out` (resuming its store) and returns (summary JSON
 /// as `study bluemel --json`, results and statistics JSON as results.json holds them,
-/// warnings).
+/// warnings). With `executor`, pending tasks go to it ([`PyRemote`]) instead of local
+/// threads.
 #[pyfunction]
-#[pyo3(signature = (out, config=None, threads=None))]
+#[pyo3(signature = (out, config=None, threads=None, executor=None))]
 fn study_bluemel(
     py: Python<'_>,
     out: PathBuf,
     config: Option<PathBuf>,
     threads: Option<usize>,
+    executor: Option<Py<PyAny>>,
 ) -> PyResult<(String, String, Vec<String>)> {
+    let (execution, remote) = execution(threads, executor);
     let o = py
-        .allow_threads(|| {
-            myolab_pipeline::study::bluemel::run(config.as_deref(), &out, threads, true)
-        })
-        .map_err(input_error)?;
+        .allow_threads(|| myolab_pipeline::study::bluemel::run(config.as_deref(), &out, &execution))
+        .map_err(|e| study_error(e, remote))?;
     let full = serde_json::json!({ "results": o.results, "statistics": o.stats });
     Ok((to_json(&o.summary)?, to_json(&full)?, o.warnings))
 }
 
 /// `study perreault`: as [`study_bluemel`], for the Perreault study.
 #[pyfunction]
-#[pyo3(signature = (out, config=None, threads=None))]
+#[pyo3(signature = (out, config=None, threads=None, executor=None))]
 fn study_perreault(
     py: Python<'_>,
     out: PathBuf,
     config: Option<PathBuf>,
     threads: Option<usize>,
+    executor: Option<Py<PyAny>>,
 ) -> PyResult<(String, String, Vec<String>)> {
+    let (execution, remote) = execution(threads, executor);
     let o = py
         .allow_threads(|| {
-            myolab_pipeline::study::perreault::run(config.as_deref(), &out, threads, true)
+            myolab_pipeline::study::perreault::run(config.as_deref(), &out, &execution)
         })
-        .map_err(input_error)?;
+        .map_err(|e| study_error(e, remote))?;
     Ok((to_json(&o.summary)?, to_json(&o.results)?, o.warnings))
+}
+
+/// A remote worker's part of a study: rebuild the tasks of `study` from their specs and the
+/// study's `context`, run each with its seed, and return `(key, output_json)` per spec.
+#[pyfunction]
+fn study_run_tasks(
+    py: Python<'_>,
+    study: &str,
+    context: &str,
+    specs: Vec<(String, u64)>,
+) -> PyResult<Vec<(String, String)>> {
+    py.allow_threads(|| myolab_study::run_specs(study, context, &specs))
+        .map_err(input_error)
 }
 
 /// `characterize`: returns (the object `characterize --json` prints, the muscle file's text,
@@ -522,5 +614,6 @@ fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze_workloop, m)?)?;
     m.add_function(wrap_pyfunction!(study_bluemel, m)?)?;
     m.add_function(wrap_pyfunction!(study_perreault, m)?)?;
+    m.add_function(wrap_pyfunction!(study_run_tasks, m)?)?;
     Ok(())
 }

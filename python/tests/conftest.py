@@ -36,3 +36,19 @@ def cli_json(*args):
 def in_root(monkeypatch):
     """Relative paths in the tests are the repository's, as in the CLI runs."""
     monkeypatch.chdir(ROOT)
+
+
+@pytest.fixture(scope="session")
+def ray_cluster():
+    """A 2-CPU local Ray cluster, started once for every test that needs it. CI installs Ray
+    (requirements-test.txt) and sets MYOLAB_REQUIRE_RAY, so that these tests cannot be
+    skipped there."""
+    if os.environ.get("MYOLAB_REQUIRE_RAY"):
+        import ray
+    else:
+        ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        yield ray
+    finally:
+        ray.shutdown()

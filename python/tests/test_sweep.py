@@ -1,7 +1,5 @@
 """`myolab.sweep`: grid expansion, equality with single runs, and Ray equal to the local runner."""
 
-import os
-
 import numpy as np
 import pytest
 
@@ -38,7 +36,7 @@ def test_rows_equal_single_runs():
 
 
 def test_chunks_keep_every_cpu_busy():
-    from myolab._sweep import chunk_size
+    from myolab._ray import chunk_size
 
     assert chunk_size(10_000, 2) == 256
     assert chunk_size(100, 2) == 7
@@ -50,13 +48,7 @@ def test_unknown_executor_is_refused():
         myolab.sweep(EXP, [{"model.parameters.f_max_n": 20.0}], executor="dask")
 
 
-def test_ray_equals_the_local_runner():
-    # CI installs Ray (requirements-test.txt) and sets MYOLAB_REQUIRE_RAY so that this test
-    # cannot be skipped there
-    if os.environ.get("MYOLAB_REQUIRE_RAY"):
-        import ray
-    else:
-        ray = pytest.importorskip("ray")
+def test_ray_equals_the_local_runner(ray_cluster):
     sets = [{"model.parameters.f_max_n": f, "activation.value": a}
             for f in (18.0, 26.0) for a in (0.3, 0.9)]
     exp = {
@@ -66,22 +58,18 @@ def test_ray_equals_the_local_runner():
         "activation": {"kind": "constant", "value": 0.5},
         "boundary": {"kind": "isometric", "length_mm": 65.0},
     }
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    try:
-        file_sets = [{"model.parameters.f_max_n": f} for f in (18.0, 22.0, 26.0, 30.0)]
-        for e, runs in ((exp, sets), (EXP, file_sets)):
-            local = myolab.sweep(e, runs, traces=True, progress=False)
-            remote = myolab.sweep(e, runs, traces=True, executor="ray", progress=False)
-            # one run per task, and all four in one: the same numbers
-            single = myolab.sweep(e, runs, traces=True, executor="ray", chunk=1, progress=False)
-            assert len(local) == len(remote) == len(single) == 4
-            for a, b in zip(local, single):
-                assert a["summary"] == b["summary"]
-            for a, b in zip(local, remote):
-                assert a["summary"] == b["summary"]
-                for col in a["trace"]:
-                    np.testing.assert_array_equal(a["trace"][col], b["trace"][col])
-        with pytest.raises(myolab.InputError, match=r"\[model.parameters\] `f_max_n`"):
-            myolab.sweep(exp, [{"model.parameters.f_max_n": -1.0}], executor="ray", progress=False)
-    finally:
-        ray.shutdown()
+    file_sets = [{"model.parameters.f_max_n": f} for f in (18.0, 22.0, 26.0, 30.0)]
+    for e, runs in ((exp, sets), (EXP, file_sets)):
+        local = myolab.sweep(e, runs, traces=True, progress=False)
+        remote = myolab.sweep(e, runs, traces=True, executor="ray", progress=False)
+        # one run per task, and all four in one: the same numbers
+        single = myolab.sweep(e, runs, traces=True, executor="ray", chunk=1, progress=False)
+        assert len(local) == len(remote) == len(single) == 4
+        for a, b in zip(local, single):
+            assert a["summary"] == b["summary"]
+        for a, b in zip(local, remote):
+            assert a["summary"] == b["summary"]
+            for col in a["trace"]:
+                np.testing.assert_array_equal(a["trace"][col], b["trace"][col])
+    with pytest.raises(myolab.InputError, match=r"\[model.parameters\] `f_max_n`"):
+        myolab.sweep(exp, [{"model.parameters.f_max_n": -1.0}], executor="ray", progress=False)

@@ -9,7 +9,11 @@ pub fn bluemel_cmd(
     threads: Option<usize>,
     json: bool,
 ) -> Result<()> {
-    let o = myolab_pipeline::study::bluemel::run(config, out, threads, true)?;
+    let o = myolab_pipeline::study::bluemel::run(
+        config,
+        out,
+        &myolab_pipeline::study::Execution::local(threads),
+    )?;
     for w in &o.warnings {
         eprintln!("warning: {w}");
     }

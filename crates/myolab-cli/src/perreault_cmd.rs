@@ -12,7 +12,11 @@ pub fn perreault_cmd(
     threads: Option<usize>,
     json: bool,
 ) -> Result<()> {
-    let o = myolab_pipeline::study::perreault::run(config, out, threads, true)?;
+    let o = myolab_pipeline::study::perreault::run(
+        config,
+        out,
+        &myolab_pipeline::study::Execution::local(threads),
+    )?;
     for w in &o.warnings {
         eprintln!("warning: {w}");
     }

@@ -412,7 +412,7 @@ pub fn model_trace(
 }
 
 /// Where a study's recordings come from.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum Source {
     /// The virtual population, recordings generated on demand (deterministic per key).
     Virtual { muscles: Vec<VirtualMuscle> },
@@ -426,8 +426,9 @@ pub enum Source {
     },
 }
 
-/// The design of one study run.
-#[derive(Debug, Clone)]
+/// The design of one study run. Serialisable: it is the context a remote worker rebuilds the
+/// study's tasks from (the user's recordings travel in it, so workers read no file).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Design {
     pub base_seed: u64,
     pub patterns: Patterns,
@@ -531,6 +532,15 @@ impl Task for FitTask<'_> {
     }
     fn fingerprint(&self) -> String {
         self.design.fingerprint(self.muscle)
+    }
+    fn spec(&self) -> Option<String> {
+        Some(
+            Spec::Fit {
+                muscle: self.muscle,
+                condition: self.condition,
+            }
+            .to_json(),
+        )
     }
     fn run(&self, _seed: u64) -> Result<ActivationFit, String> {
         let c = CONDITIONS[self.condition];
@@ -657,6 +667,18 @@ impl Task for ScoreTask<'_> {
             serde_json::to_string(&self.activation).expect("serialises")
         )
     }
+    fn spec(&self) -> Option<String> {
+        Some(
+            Spec::Score {
+                config: self.config,
+                muscle: self.muscle,
+                condition: self.condition,
+                params: self.params,
+                activation: self.activation,
+            }
+            .to_json(),
+        )
+    }
     fn run(&self, _seed: u64) -> Result<f64, String> {
         let c = CONDITIONS[self.condition];
         let rec = self.design.recording(self.muscle, self.condition)?;
@@ -670,6 +692,92 @@ impl Task for ScoreTask<'_> {
         let sim = model_trace(&self.params, c, &spikes, f, s, rec.len())?;
         nrmsd(&rec, &sim).map_err(|e| e.to_string())
     }
+}
+
+/// A task as a remote worker receives it; the [`Design`] is the shared context.
+#[derive(Serialize, Deserialize)]
+enum Spec {
+    Fit {
+        muscle: usize,
+        condition: usize,
+    },
+    Score {
+        config: usize,
+        muscle: usize,
+        condition: usize,
+        params: FourElementParams,
+        activation: ActivationValues,
+    },
+}
+
+impl Spec {
+    fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("specs serialise")
+    }
+}
+
+/// The worker's side of a remote run ([`crate::run_specs`]): `context` is the [`Design`]'s
+/// JSON, each spec one fit or score task.
+pub fn run_specs(
+    context: &str,
+    specs: &[(String, u64)],
+) -> Result<Vec<(String, String)>, StudyError> {
+    let design: Design = crate::decode_context(context)?;
+    let nm = design.muscle_names().len();
+    let check = |spec: &str, muscle: usize, condition: usize| {
+        if muscle >= nm || condition >= CONDITIONS.len() {
+            Err(crate::bad_spec(
+                spec,
+                format!(
+                    "muscle {muscle} or condition {condition} is not in the design ({nm} muscles, {} conditions)",
+                    CONDITIONS.len()
+                ),
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    specs
+        .iter()
+        .map(|(text, seed)| {
+            let spec: Spec = serde_json::from_str(text).map_err(|e| crate::bad_spec(text, e))?;
+            match spec {
+                Spec::Fit { muscle, condition } => {
+                    check(text, muscle, condition)?;
+                    let task = FitTask {
+                        design: &design,
+                        muscle,
+                        condition,
+                    };
+                    crate::run_rebuilt(&task, *seed)
+                }
+                Spec::Score {
+                    config,
+                    muscle,
+                    condition,
+                    params,
+                    activation,
+                } => {
+                    check(text, muscle, condition)?;
+                    if config >= CONFIGURATIONS.len() {
+                        return Err(crate::bad_spec(
+                            text,
+                            format!("configuration {config} of {}", CONFIGURATIONS.len()),
+                        ));
+                    }
+                    let task = ScoreTask {
+                        design: &design,
+                        config,
+                        muscle,
+                        condition,
+                        params,
+                        activation,
+                    };
+                    crate::run_rebuilt(&task, *seed)
+                }
+            }
+        })
+        .collect()
 }
 
 /// Everything the study computes.
@@ -727,6 +835,9 @@ pub fn configuration(
 /// Run the study: activation fits (stage 1), then the 4 × muscles × 10 scored simulations
 /// (stage 2), both through `runner` (parallel, seeded, resumable).
 pub fn run(design: &Design, runner: &Runner) -> Result<StudyResults, StudyError> {
+    let runner = &runner.in_study("bluemel", || {
+        serde_json::to_string(design).expect("designs serialise")
+    });
     let names = design.muscle_names();
     let (nm, nc) = (names.len(), CONDITIONS.len());
     let fit_tasks: Vec<FitTask> = (0..nm)

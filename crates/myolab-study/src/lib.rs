@@ -16,6 +16,12 @@
 //! - **Owned**: a study's folder records what made it ([`StudyFolder`]): another study or
 //!   configuration is refused, and a lock file refuses a second run on the same folder.
 //! - **Visible**: a progress bar on stderr when it is a terminal, nothing otherwise.
+//! - **Placeable**: pending tasks run on the runner's threads, or on a [`Remote`] executor
+//!   (Python's Ray executor): a worker there rebuilds each task from its [`Task::spec`] and
+//!   the study's shared context ([`Runner::in_study`]) with [`run_specs`], and sends the
+//!   output back as JSON; the driver checks and stores it exactly as a local result, so
+//!   results, store and resumption are the same wherever a task ran, and no worker writes
+//!   a file.
 
 pub mod bluemel;
 pub mod perreault;
@@ -36,6 +42,45 @@ pub trait Task: Sync {
     fn fingerprint(&self) -> String;
     /// Run with the task's own seed.
     fn run(&self, seed: u64) -> Result<Self::Output, String>;
+    /// What a worker elsewhere needs, besides the study's context, to rebuild this task
+    /// (JSON, read by the study's `run_spec`); `None` when the task cannot leave the driver.
+    fn spec(&self) -> Option<String> {
+        None
+    }
+}
+
+/// A batch of pending tasks handed to a [`Remote`] executor.
+#[derive(Debug, Clone)]
+pub struct Batch<'a> {
+    /// The study whose [`run_specs`] rebuilds the tasks (`"bluemel"`, `"perreault"`).
+    pub study: &'a str,
+    /// The study's shared context (JSON): sent once, used by every task.
+    pub context: &'a str,
+    pub pending: Vec<Pending>,
+}
+
+/// One pending task: its key, seed and spec ([`Task::spec`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Pending {
+    pub key: String,
+    pub seed: u64,
+    pub spec: String,
+}
+
+/// Runs a batch of pending tasks elsewhere (for example as Ray tasks, from Python).
+///
+/// `execute` sends the batch to its workers, which call [`run_specs`]`(batch.study,
+/// batch.context, specs)`, and calls `done(i, key, output_json)` as the result of
+/// `batch.pending[i]` comes back, in any order. The driver verifies the key, decodes the
+/// output and stores it before `done` returns, so that an executor stopped part-way (an
+/// error, an interrupt) loses only the tasks in flight. An error from `done` must end the
+/// execution and be returned.
+pub trait Remote: Send + Sync {
+    fn execute(
+        &self,
+        batch: &Batch,
+        done: &mut dyn FnMut(usize, &str, &str) -> Result<(), StudyError>,
+    ) -> Result<(), StudyError>;
 }
 
 #[derive(Debug, Error)]
@@ -52,6 +97,55 @@ pub enum StudyError {
     Store { path: PathBuf, message: String },
     #[error("{path}: {message}")]
     Folder { path: PathBuf, message: String },
+    /// A remote executor or worker failed, or sent back something that is not the result of
+    /// the task asked for.
+    #[error("remote execution of `{key}`: {message}")]
+    Remote { key: String, message: String },
+}
+
+/// The worker's side of a [`Remote`] executor: rebuild each task of `study` from its spec
+/// and the study's `context`, run it with the seed given, and return `(key, output JSON)` per
+/// spec, in order.
+pub fn run_specs(
+    study: &str,
+    context: &str,
+    specs: &[(String, u64)],
+) -> Result<Vec<(String, String)>, StudyError> {
+    match study {
+        "bluemel" => bluemel::run_specs(context, specs),
+        "perreault" => perreault::run_specs(context, specs),
+        other => Err(StudyError::Remote {
+            key: other.to_string(),
+            message: format!("unknown study `{other}` (known: bluemel, perreault)"),
+        }),
+    }
+}
+
+/// A study's context, decoded on a worker.
+pub(crate) fn decode_context<C: DeserializeOwned>(context: &str) -> Result<C, StudyError> {
+    serde_json::from_str(context).map_err(|e| StudyError::Remote {
+        key: "context".into(),
+        message: format!("unreadable study context: {e}"),
+    })
+}
+
+/// A spec a worker cannot rebuild a task from.
+pub(crate) fn bad_spec(spec: &str, message: impl std::fmt::Display) -> StudyError {
+    StudyError::Remote {
+        key: spec.to_string(),
+        message: format!("bad task spec: {message}"),
+    }
+}
+
+/// Run one rebuilt task on a worker: its key and its output's JSON.
+pub(crate) fn run_rebuilt<T: Task>(task: &T, seed: u64) -> Result<(String, String), StudyError> {
+    let key = task.key();
+    let out = task.run(seed).map_err(|message| StudyError::Task {
+        key: key.clone(),
+        message,
+    })?;
+    let json = serde_json::to_string(&out).expect("outputs serialise");
+    Ok((key, json))
 }
 
 /// 64-bit FNV-1a of `bytes` (a fixed, documented hash: std's hasher may change between
@@ -108,7 +202,7 @@ pub struct RunStats {
 }
 
 /// Runs tasks; see the crate documentation.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct Runner {
     pub store: PathBuf,
     pub base_seed: u64,
@@ -116,6 +210,22 @@ pub struct Runner {
     /// Set to stop scheduling new tasks (tasks in flight finish and are stored).
     pub cancel: Arc<AtomicBool>,
     pub progress: bool,
+    /// Where pending tasks run: `None`, on `threads` threads here.
+    pub remote: Option<Arc<dyn Remote>>,
+    /// The study and its shared context, for a remote executor ([`Runner::in_study`]).
+    context: Option<(String, Arc<str>)>,
+}
+
+impl std::fmt::Debug for Runner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Runner")
+            .field("store", &self.store)
+            .field("base_seed", &self.base_seed)
+            .field("threads", &self.threads)
+            .field("progress", &self.progress)
+            .field("remote", &self.remote.is_some())
+            .finish()
+    }
 }
 
 impl Runner {
@@ -126,7 +236,20 @@ impl Runner {
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             cancel: Arc::new(AtomicBool::new(false)),
             progress: true,
+            remote: None,
+            context: None,
         }
+    }
+
+    /// This runner, for the tasks of `study`: with a remote executor, `context()` (the
+    /// JSON every worker needs to rebuild the study's tasks from their specs) is computed
+    /// once here; without one it is never computed.
+    pub fn in_study(&self, study: &str, context: impl FnOnce() -> String) -> Runner {
+        let mut r = self.clone();
+        if r.remote.is_some() {
+            r.context = Some((study.to_string(), Arc::from(context())));
+        }
+        r
     }
 
     fn path_of(&self, key: &str, fingerprint: &str, seed: u64) -> PathBuf {
@@ -236,9 +359,51 @@ impl Runner {
             indicatif::ProgressBar::hidden()
         };
         bar.set_position(loaded as u64);
-        let next = AtomicUsize::new(0);
         let slots: Vec<Mutex<Option<T::Output>>> =
             (0..tasks.len()).map(|_| Mutex::new(None)).collect();
+        let ran = match &self.remote {
+            None => self.run_here(tasks, &ids, &todo, &slots, &bar),
+            Some(remote) => self.run_remote(remote.as_ref(), tasks, &ids, &todo, &slots, &bar),
+        };
+        bar.finish_and_clear();
+        let ran = ran?;
+        for (i, slot) in slots.into_iter().enumerate() {
+            if let Some(out) = slot.into_inner().expect("not poisoned") {
+                results[i] = Some(out);
+            }
+        }
+        let done = results.iter().filter(|r| r.is_some()).count();
+        if done < tasks.len() {
+            return Err(StudyError::Interrupted {
+                done,
+                total: tasks.len(),
+            });
+        }
+        let stats = RunStats {
+            total: tasks.len(),
+            loaded,
+            ran,
+            warnings,
+        };
+        Ok((
+            results
+                .into_iter()
+                .map(|r| r.expect("all present"))
+                .collect(),
+            stats,
+        ))
+    }
+
+    /// Run the pending tasks `todo` on this machine's threads; returns how many ran.
+    fn run_here<T: Task>(
+        &self,
+        tasks: &[T],
+        ids: &[(String, String, u64)],
+        todo: &[usize],
+        slots: &[Mutex<Option<T::Output>>],
+        bar: &indicatif::ProgressBar,
+    ) -> Result<usize, StudyError> {
+        let next = AtomicUsize::new(0);
         let failure: Mutex<Option<StudyError>> = Mutex::new(None);
         let ran = AtomicUsize::new(0);
         std::thread::scope(|scope| {
@@ -276,35 +441,77 @@ impl Runner {
                 });
             }
         });
-        bar.finish_and_clear();
         if let Some(e) = failure.into_inner().expect("not poisoned") {
             return Err(e);
         }
-        for (i, slot) in slots.into_iter().enumerate() {
-            if let Some(out) = slot.into_inner().expect("not poisoned") {
-                results[i] = Some(out);
-            }
+        Ok(ran.into_inner())
+    }
+
+    /// Hand the pending tasks `todo` to the remote executor, storing each result as it comes
+    /// back (after checking that it is the task's); returns how many ran.
+    fn run_remote<T: Task>(
+        &self,
+        remote: &dyn Remote,
+        tasks: &[T],
+        ids: &[(String, String, u64)],
+        todo: &[usize],
+        slots: &[Mutex<Option<T::Output>>],
+        bar: &indicatif::ProgressBar,
+    ) -> Result<usize, StudyError> {
+        if todo.is_empty() {
+            return Ok(0);
         }
-        let done = results.iter().filter(|r| r.is_some()).count();
-        if done < tasks.len() {
-            return Err(StudyError::Interrupted {
-                done,
-                total: tasks.len(),
-            });
-        }
-        let stats = RunStats {
-            total: tasks.len(),
-            loaded,
-            ran: ran.into_inner(),
-            warnings,
+        let (study, context) = self.context.as_ref().ok_or_else(|| StudyError::Remote {
+            key: ids[todo[0]].0.clone(),
+            message: "this study gave no context for remote workers (Runner::in_study)".into(),
+        })?;
+        let pending = todo
+            .iter()
+            .map(|&i| {
+                let key = ids[i].0.clone();
+                let spec = tasks[i].spec().ok_or_else(|| StudyError::Remote {
+                    key: key.clone(),
+                    message: "this task cannot run remotely (no spec)".into(),
+                })?;
+                Ok(Pending {
+                    key,
+                    seed: ids[i].2,
+                    spec,
+                })
+            })
+            .collect::<Result<Vec<_>, StudyError>>()?;
+        let batch = Batch {
+            study,
+            context,
+            pending,
         };
-        Ok((
-            results
-                .into_iter()
-                .map(|r| r.expect("all present"))
-                .collect(),
-            stats,
-        ))
+        let mut ran = 0;
+        let mut done = |p: usize, key: &str, output: &str| -> Result<(), StudyError> {
+            let bad = |message: String| StudyError::Remote {
+                key: key.to_string(),
+                message,
+            };
+            let &i = todo
+                .get(p)
+                .ok_or_else(|| bad(format!("result for pending task {p} of {}", todo.len())))?;
+            let (k, f, s) = &ids[i];
+            if key != k {
+                return Err(bad(format!("sent back as the result of `{k}`")));
+            }
+            let mut slot = slots[i].lock().expect("not poisoned");
+            if slot.is_some() {
+                return Err(bad("its result came back twice".into()));
+            }
+            let out: T::Output =
+                serde_json::from_str(output).map_err(|e| bad(format!("result unreadable: {e}")))?;
+            self.store(&self.path_of(k, f, *s), k, f, *s, &out)?;
+            *slot = Some(out);
+            ran += 1;
+            bar.inc(1);
+            Ok(())
+        };
+        remote.execute(&batch, &mut done)?;
+        Ok(ran)
     }
 }
 

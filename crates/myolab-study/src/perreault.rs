@@ -263,6 +263,9 @@ impl Task for SimTask<'_> {
             self.perturbation_seed
         )
     }
+    fn spec(&self) -> Option<String> {
+        Some(serde_json::to_string(self.trial).expect("trials serialise"))
+    }
     fn run(&self, seed: u64) -> Result<Recorded, String> {
         let m = Huxley::new(*self.muscle).map_err(|e| e.to_string())?;
         let prog = match &self.trial.length {
@@ -632,6 +635,36 @@ pub fn true_share(m: &Huxley, drive: f64) -> Vec<f64> {
     share.iter().map(|x| x / s.max(1e-300)).collect()
 }
 
+/// What every remote worker of the study needs besides a trial (the task's spec).
+#[derive(Serialize, Deserialize)]
+struct Context {
+    muscle: HuxleyParams,
+    perturbation_seed: u64,
+    base_seed: u64,
+}
+
+/// The worker's side of a remote run ([`crate::run_specs`]): `context` holds the virtual
+/// muscle and the seeds, each spec is a [`Trial`].
+pub fn run_specs(
+    context: &str,
+    specs: &[(String, u64)],
+) -> Result<Vec<(String, String)>, StudyError> {
+    let ctx: Context = crate::decode_context(context)?;
+    specs
+        .iter()
+        .map(|(text, seed)| {
+            let trial: Trial = serde_json::from_str(text).map_err(|e| crate::bad_spec(text, e))?;
+            let task = SimTask {
+                trial: &trial,
+                muscle: &ctx.muscle,
+                perturbation_seed: ctx.perturbation_seed,
+                base_seed: ctx.base_seed,
+            };
+            crate::run_rebuilt(&task, *seed)
+        })
+        .collect()
+}
+
 /// Run the study.
 pub fn run(
     muscle: &HuxleyParams,
@@ -639,6 +672,14 @@ pub fn run(
     runner: &Runner,
     threshold: f64,
 ) -> Result<PerreaultResults, StudyError> {
+    let runner = &runner.in_study("perreault", || {
+        serde_json::to_string(&Context {
+            muscle: *muscle,
+            perturbation_seed,
+            base_seed: runner.base_seed,
+        })
+        .expect("contexts serialise")
+    });
     let trials = trials();
     let tasks: Vec<SimTask> = trials
         .iter()

@@ -14,7 +14,6 @@ use myolab_study::bluemel::{
     self, model_trace, statistics, table2, Condition, Design, Patterns, Source, StudyResults,
     StudyStats, CONDITIONS, CONFIGURATIONS, RATE_HZ,
 };
-use myolab_study::Runner;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -228,14 +227,9 @@ pub struct Outcome {
 }
 
 /// Run the study (configuration file `config`, or the paper's design on the virtual
-/// population) into the folder `out`, resuming what its store holds; `threads` workers
-/// (default: all cores), a progress bar on a terminal when `progress`.
-pub fn run(
-    config: Option<&Path>,
-    out: &Path,
-    threads: Option<usize>,
-    progress: bool,
-) -> Result<Outcome> {
+/// population) into the folder `out`, resuming what its store holds, its tasks run as
+/// `execution` says.
+pub fn run(config: Option<&Path>, out: &Path, execution: &super::Execution) -> Result<Outcome> {
     let (cfg, text, dir) = match config {
         Some(p) => {
             let (cfg, text): (StudyConfig, String) = crate::text::load_toml(p)?;
@@ -254,11 +248,7 @@ pub fn run(
         });
         let folder = myolab_study::StudyFolder::claim(out, "bluemel", &resolved)?;
         let mut warnings = folder.warnings.clone();
-        let mut runner = Runner::new(folder.store(), design.base_seed);
-        if let Some(n) = threads {
-            runner.threads = n.max(1);
-        }
-        runner.progress = progress;
+        let runner = execution.runner(folder.store(), design.base_seed);
         let results = bluemel::run(&design, &runner)?;
         warnings.extend(results.warnings.iter().cloned());
         let stats = statistics(&results)?;

@@ -10,7 +10,6 @@ use myolab_report::{Figure, Panel, Series};
 use myolab_study::perreault::{
     self, linear_fit, PerreaultResults, Scored, Stimulation, PERTURBATIONS, RATES_HZ,
 };
-use myolab_study::Runner;
 use serde::Deserialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -57,14 +56,8 @@ pub struct Outcome {
 }
 
 /// Run the study (configuration file `config`, or the defaults) into the folder `out`,
-/// resuming what its store holds; `threads` workers (default: all cores), a progress bar on a
-/// terminal when `progress`.
-pub fn run(
-    config: Option<&Path>,
-    out: &Path,
-    threads: Option<usize>,
-    progress: bool,
-) -> Result<Outcome> {
+/// resuming what its store holds, its tasks run as `execution` says.
+pub fn run(config: Option<&Path>, out: &Path, execution: &super::Execution) -> Result<Outcome> {
     let (cfg, text) = match config {
         Some(p) => crate::text::load_toml::<PerreaultConfig>(p)?,
         None => (PerreaultConfig::default(), String::new()),
@@ -98,11 +91,7 @@ pub fn run(
         });
         let folder = myolab_study::StudyFolder::claim(out, "perreault", &resolved)?;
         let mut warnings = folder.warnings.clone();
-        let mut runner = Runner::new(folder.store(), seed);
-        if let Some(n) = threads {
-            runner.threads = n.max(1);
-        }
-        runner.progress = progress;
+        let runner = execution.runner(folder.store(), seed);
         let r = perreault::run(
             &muscle,
             cfg.perturbation_seed.unwrap_or(1),
