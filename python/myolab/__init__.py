@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping
-from typing import Any, Dict, Iterator, List, Optional, Sequence, Union
+from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -41,6 +41,7 @@ __all__ = [
     "screen",
     "characterize",
     "predict",
+    "osim",
     "analyze",
     "sweep",
     "study",
@@ -136,6 +137,45 @@ def simulate(experiment: Experiment, overrides: Optional[Mapping[str, Any]] = No
     over = json.dumps(dict(overrides)) if overrides else None
     names, arrays, summary, spikes = _myolab.simulate(src, label, base, is_json, over)
     return Trace(names, arrays, json.loads(summary), spikes)
+
+
+def osim(
+    model: PathLike,
+    excitation: Union[float, str, Sequence[Tuple[float, float]]],
+    *,
+    muscle: Optional[str] = None,
+    length: Optional[float] = None,
+    amplitude: float = 0.0,
+    frequency: float = 1.0,
+    duration: float = 1.0,
+    rate: float = 1000.0,
+) -> Trace:
+    """A muscle of an OpenSim ``.osim`` model (Thelen2003, Millard2012Equilibrium,
+    DeGrooteFregly2016) under a prescribed muscle-tendon length, as ``myolab osim``: OpenSim's
+    units (m, s, N, rad), started in equilibrium as OpenSim's ``equilibrateMuscles`` starts it.
+
+    ``excitation``: a constant, the CLI's text (``"0:0.05,0.1:0.05,0.11:1"``), or ``(time,
+    value)`` pairs, joined linearly and held after the last, values in [0, 1]. ``length`` (m):
+    the muscle-tendon length, or the mean of ``length + amplitude·sin(2π·frequency·t)``;
+    default the optimal fibre along the tendon plus a slack tendon. ``muscle`` is needed when
+    the file holds more than one muscle myolab implements.
+
+    Returns a :class:`Trace` with the columns of ``osim --out`` (``time_s``, ``mtu_length_m``,
+    …, ``tendon_force_N``) and ``metadata`` the summary ``osim --json`` prints (without
+    ``out``).
+    """
+    if isinstance(excitation, str):
+        text = excitation
+    elif isinstance(excitation, (int, float)):
+        text = repr(float(excitation))
+    else:
+        # repr of a float is its shortest round-trip text: the CLI parses the same value
+        text = ",".join(f"{float(t)!r}:{float(u)!r}" for t, u in excitation)
+    names, arrays, summary = _myolab.osim(
+        os.fspath(model), text, muscle, length, float(amplitude), float(frequency),
+        float(duration), float(rate),
+    )
+    return Trace(names, arrays, json.loads(summary))
 
 
 def _options(trial=None, columns=None, units=None, gear_ratio=None, invert_position=False) -> str:

@@ -126,5 +126,17 @@ def study_perreault(
     """(summary JSON, results JSON, warnings) of `study perreault`; `executor` as for
     `study_bluemel`."""
 
+def osim(
+    model: str,
+    excitation: str,
+    muscle: Optional[str] = None,
+    length_m: Optional[float] = None,
+    amplitude_m: float = 0.0,
+    frequency_hz: float = 1.0,
+    duration_s: float = 1.0,
+    rate_hz: float = 1000.0,
+) -> Tuple[List[str], List[npt.NDArray[np.float64]], str]:
+    """(column names, arrays, `osim --json` summary as JSON text without `out`)."""
+
 def study_run_tasks(study: str, context: str, specs: List[Tuple[str, int]]) -> List[Tuple[str, str]]:
     """A remote worker's part of a study: `(key, output_json)` per `(spec, seed)`."""

@@ -49,6 +49,9 @@ fn arrays<'py>(py: Python<'py>, cols: &[Vec<f64>]) -> Vec<Bound<'py, PyArray1<f6
     cols.iter().map(|c| PyArray1::from_slice(py, c)).collect()
 }
 
+/// Column names, their arrays, and a summary (JSON).
+type Columns<'py> = (Vec<String>, Vec<Bound<'py, PyArray1<f64>>>, String);
+
 type SimulateOut<'py> = (
     Vec<String>,
     Vec<Bound<'py, PyArray1<f64>>>,
@@ -395,6 +398,42 @@ fn study_perreault(
     Ok((to_json(&o.summary)?, to_json(&o.results)?, o.warnings))
 }
 
+/// `osim`: an OpenSim muscle under a prescribed length and excitation. Returns the trace's
+/// column names and arrays and the summary (JSON, as `osim --json` without `out`).
+#[pyfunction]
+#[pyo3(signature = (model, excitation, muscle=None, length_m=None, amplitude_m=0.0, frequency_hz=1.0, duration_s=1.0, rate_hz=1000.0))]
+#[allow(clippy::too_many_arguments)] // the CLI's options, one argument each
+fn osim<'py>(
+    py: Python<'py>,
+    model: PathBuf,
+    excitation: String,
+    muscle: Option<String>,
+    length_m: Option<f64>,
+    amplitude_m: f64,
+    frequency_hz: f64,
+    duration_s: f64,
+    rate_hz: f64,
+) -> PyResult<Columns<'py>> {
+    use myolab_pipeline::osim::{run, OsimRun, COLUMNS};
+    let run_of = OsimRun {
+        model,
+        muscle,
+        length_m,
+        amplitude_m,
+        frequency_hz,
+        excitation,
+        duration_s,
+        rate_hz,
+    };
+    let trace = py.allow_threads(|| run(&run_of)).map_err(input_error)?;
+    let cols: Vec<Vec<f64>> = (0..COLUMNS.len()).map(|j| trace.column(j)).collect();
+    Ok((
+        COLUMNS.iter().map(|c| c.to_string()).collect(),
+        arrays(py, &cols),
+        to_json(&trace.summary)?,
+    ))
+}
+
 /// A remote worker's part of a study: rebuild the tasks of `study` from their specs and the
 /// study's `context`, run each with its seed, and return `(key, output_json)` per spec.
 #[pyfunction]
@@ -615,5 +654,6 @@ fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study_bluemel, m)?)?;
     m.add_function(wrap_pyfunction!(study_perreault, m)?)?;
     m.add_function(wrap_pyfunction!(study_run_tasks, m)?)?;
+    m.add_function(wrap_pyfunction!(osim, m)?)?;
     Ok(())
 }

@@ -17,6 +17,7 @@ pub mod error;
 pub mod experiment;
 mod locate;
 pub mod muscle;
+pub mod osim;
 pub mod plan;
 pub mod recording;
 pub mod run;
