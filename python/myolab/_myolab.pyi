@@ -112,16 +112,19 @@ def study_bluemel(
     config: Optional[str] = None,
     threads: Optional[int] = None,
     executor: Optional[Callable[[str, str, List[Tuple[str, int, str]]], Iterable[Tuple[int, str, str]]]] = None,
+    progress: Optional[Callable[[int, int], None]] = None,
 ) -> Tuple[str, str, List[str]]:
     """(summary JSON, results-and-statistics JSON, warnings) of `study bluemel`; with
     `executor`, each batch of pending tasks `(key, seed, spec)` is handed to it, and it yields
-    `(index, key, output_json)` as results arrive."""
+    `(index, key, output_json)` as results arrive; `progress(finished, total)` is called as
+    each stage's tasks finish."""
 
 def study_perreault(
     out: str,
     config: Optional[str] = None,
     threads: Optional[int] = None,
     executor: Optional[Callable[[str, str, List[Tuple[str, int, str]]], Iterable[Tuple[int, str, str]]]] = None,
+    progress: Optional[Callable[[int, int], None]] = None,
 ) -> Tuple[str, str, List[str]]:
     """(summary JSON, results JSON, warnings) of `study perreault`; `executor` as for
     `study_bluemel`."""

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 from . import _myolab, _ray
@@ -27,6 +28,7 @@ def bluemel(
     threads: Optional[int] = None,
     executor: Optional[str] = None,
     chunk: Optional[int] = None,
+    progress: bool = True,
 ) -> Dict[str, Any]:
     """Blümel et al. (2012): muscle-specific against mean parameters, 4 configurations ×
     muscles × 10 conditions, as ``myolab study bluemel``. ``config`` is a study configuration
@@ -37,12 +39,14 @@ def bluemel(
 
     ``executor``: ``None`` (local threads, ``threads`` of them, default all cores) or
     ``"ray"`` (Ray tasks of ``chunk`` tasks each, default 8 per CPU of the cluster).
+    ``progress``: finished tasks per stage on ``sys.stderr`` (a notebook shows it).
     """
     summary, full, warnings = _myolab.study_bluemel(
         os.fspath(out),
         None if config is None else os.fspath(config),
         threads,
         _executor(executor, chunk),
+        _Progress("bluemel") if progress else None,
     )
     _warn(warnings)
     out_dict = {"summary": json.loads(summary)}
@@ -57,22 +61,43 @@ def perreault(
     threads: Optional[int] = None,
     executor: Optional[str] = None,
     chunk: Optional[int] = None,
+    progress: bool = True,
 ) -> Dict[str, Any]:
     """Perreault, Heckman & Sandercock: the Hill model's error on a Huxley virtual muscle by
     stimulation rate, perturbation amplitude and bandwidth, natural activation and screening,
     as ``myolab study perreault``. ``config``: seed, perturbation_seed, threshold_percent,
     [muscle] overrides. Returns ``{"summary": …, "results": …}``: the summary ``study
-    perreault --json`` prints, and the contents of results.json. ``executor`` and ``chunk``
-    as for :func:`bluemel`.
+    perreault --json`` prints, and the contents of results.json. ``executor``, ``chunk`` and
+    ``progress`` as for :func:`bluemel`.
     """
     summary, results, warnings = _myolab.study_perreault(
         os.fspath(out),
         None if config is None else os.fspath(config),
         threads,
         _executor(executor, chunk),
+        _Progress("perreault") if progress else None,
     )
     _warn(warnings)
     return {"summary": json.loads(summary), "results": json.loads(results)}
+
+
+class _Progress:
+    """``study NAME: finished/total tasks`` on ``sys.stderr``, rewritten in place, about a
+    hundred times per stage, a line per stage."""
+
+    def __init__(self, name: str):
+        self.name = name
+        self.shown = (-1, -1)
+
+    def __call__(self, done: int, total: int) -> None:
+        step = max(1, total // 100)
+        if (done, total) == self.shown or (done % step and done != total):
+            return
+        self.shown = (done, total)
+        sys.stderr.write(f"\rstudy {self.name}: {done}/{total} tasks")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
 
 
 def _executor(executor: Optional[str], chunk: Optional[int]):

@@ -327,10 +327,13 @@ impl myolab_study::Remote for PyRemote {
     }
 }
 
-/// The execution of a study from Python: local threads, or the Python `executor`.
+/// The execution of a study from Python: local threads, or the Python `executor`; progress
+/// through the Python callable `progress(finished, total)` (which writes to Python's
+/// `sys.stderr`, so that a notebook shows it), instead of the terminal's bar.
 fn execution(
     threads: Option<usize>,
     executor: Option<Py<PyAny>>,
+    progress: Option<Py<PyAny>>,
 ) -> (
     myolab_pipeline::study::Execution,
     Option<std::sync::Arc<PyRemote>>,
@@ -341,9 +344,18 @@ fn execution(
             error: std::sync::Mutex::new(None),
         })
     });
+    let observer = progress.map(|f| {
+        std::sync::Arc::new(move |done: usize, total: usize| {
+            // progress is a courtesy: an error in showing it must not stop the study
+            Python::with_gil(|py| {
+                let _ = f.call1(py, (done, total));
+            })
+        }) as std::sync::Arc<dyn Fn(usize, usize) + Send + Sync>
+    });
     let execution = myolab_pipeline::study::Execution {
         threads,
-        progress: true,
+        progress: false,
+        observer,
         remote: remote
             .clone()
             .map(|r| r as std::sync::Arc<dyn myolab_study::Remote>),
@@ -363,15 +375,16 @@ fn study_error(e: myolab_pipeline::Error, remote: Option<std::sync::Arc<PyRemote
 /// warnings). With `executor`, pending tasks go to it ([`PyRemote`]) instead of local
 /// threads.
 #[pyfunction]
-#[pyo3(signature = (out, config=None, threads=None, executor=None))]
+#[pyo3(signature = (out, config=None, threads=None, executor=None, progress=None))]
 fn study_bluemel(
     py: Python<'_>,
     out: PathBuf,
     config: Option<PathBuf>,
     threads: Option<usize>,
     executor: Option<Py<PyAny>>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<(String, String, Vec<String>)> {
-    let (execution, remote) = execution(threads, executor);
+    let (execution, remote) = execution(threads, executor, progress);
     let o = py
         .allow_threads(|| myolab_pipeline::study::bluemel::run(config.as_deref(), &out, &execution))
         .map_err(|e| study_error(e, remote))?;
@@ -381,15 +394,16 @@ fn study_bluemel(
 
 /// `study perreault`: as [`study_bluemel`], for the Perreault study.
 #[pyfunction]
-#[pyo3(signature = (out, config=None, threads=None, executor=None))]
+#[pyo3(signature = (out, config=None, threads=None, executor=None, progress=None))]
 fn study_perreault(
     py: Python<'_>,
     out: PathBuf,
     config: Option<PathBuf>,
     threads: Option<usize>,
     executor: Option<Py<PyAny>>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<(String, String, Vec<String>)> {
-    let (execution, remote) = execution(threads, executor);
+    let (execution, remote) = execution(threads, executor, progress);
     let o = py
         .allow_threads(|| {
             myolab_pipeline::study::perreault::run(config.as_deref(), &out, &execution)

@@ -19,9 +19,13 @@ def store(folder):
     return sorted((folder / "store").iterdir())
 
 
-def test_bluemel_equals_the_cli_and_resumes(tmp_path):
+def test_bluemel_equals_the_cli_and_resumes(tmp_path, capsys):
     cli = cli_json("study", "bluemel", "--out", tmp_path / "cli")
     py = myolab.study.bluemel(tmp_path / "py")
+    # progress on Python's stderr, a line per stage: 9 muscles x 10 conditions fitted, then
+    # scored in 4 configurations
+    err = capsys.readouterr().err
+    assert "study bluemel: 90/90 tasks\n" in err and "study bluemel: 360/360 tasks\n" in err, err
     assert strip(py["summary"]) == strip(cli)
     on_disk = json.loads((tmp_path / "cli" / "results.json").read_text())
     assert py["results"] == on_disk["results"]

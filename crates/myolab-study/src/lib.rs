@@ -15,7 +15,8 @@
 //!   ([`RunStats::warnings`]), never used and never a reason to abort.
 //! - **Owned**: a study's folder records what made it ([`StudyFolder`]): another study or
 //!   configuration is refused, and a lock file refuses a second run on the same folder.
-//! - **Visible**: a progress bar on stderr when it is a terminal, nothing otherwise.
+//! - **Visible**: a progress bar on stderr when it is a terminal, nothing otherwise; and
+//!   an observer told of each finished task (Python's progress).
 //! - **Placeable**: pending tasks run on the runner's threads, or on a [`Remote`] executor
 //!   (Python's Ray executor): a worker there rebuilds each task from its [`Task::spec`] and
 //!   the study's shared context ([`Runner::in_study`]) with [`run_specs`], and sends the
@@ -210,6 +211,10 @@ pub struct Runner {
     /// Set to stop scheduling new tasks (tasks in flight finish and are stored).
     pub cancel: Arc<AtomicBool>,
     pub progress: bool,
+    /// Told `(finished, total)` of each [`Runner::run`] as its tasks finish (loaded ones
+    /// count as finished from the start): Python's progress in a notebook, where standard
+    /// error is not a terminal and the bar does not show.
+    pub observer: Option<Arc<dyn Fn(usize, usize) + Send + Sync>>,
     /// Where pending tasks run: `None`, on `threads` threads here.
     pub remote: Option<Arc<dyn Remote>>,
     /// The study and its shared context, for a remote executor ([`Runner::in_study`]).
@@ -223,6 +228,7 @@ impl std::fmt::Debug for Runner {
             .field("base_seed", &self.base_seed)
             .field("threads", &self.threads)
             .field("progress", &self.progress)
+            .field("observer", &self.observer.is_some())
             .field("remote", &self.remote.is_some())
             .finish()
     }
@@ -236,6 +242,7 @@ impl Runner {
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             cancel: Arc::new(AtomicBool::new(false)),
             progress: true,
+            observer: None,
             remote: None,
             context: None,
         }
@@ -359,13 +366,20 @@ impl Runner {
             indicatif::ProgressBar::hidden()
         };
         bar.set_position(loaded as u64);
+        let tick = Tick {
+            bar,
+            observer: self.observer.as_deref(),
+            done: AtomicUsize::new(loaded),
+            total: tasks.len(),
+        };
+        tick.report();
         let slots: Vec<Mutex<Option<T::Output>>> =
             (0..tasks.len()).map(|_| Mutex::new(None)).collect();
         let ran = match &self.remote {
-            None => self.run_here(tasks, &ids, &todo, &slots, &bar),
-            Some(remote) => self.run_remote(remote.as_ref(), tasks, &ids, &todo, &slots, &bar),
+            None => self.run_here(tasks, &ids, &todo, &slots, &tick),
+            Some(remote) => self.run_remote(remote.as_ref(), tasks, &ids, &todo, &slots, &tick),
         };
-        bar.finish_and_clear();
+        tick.bar.finish_and_clear();
         let ran = ran?;
         for (i, slot) in slots.into_iter().enumerate() {
             if let Some(out) = slot.into_inner().expect("not poisoned") {
@@ -401,7 +415,7 @@ impl Runner {
         ids: &[(String, String, u64)],
         todo: &[usize],
         slots: &[Mutex<Option<T::Output>>],
-        bar: &indicatif::ProgressBar,
+        tick: &Tick,
     ) -> Result<usize, StudyError> {
         let next = AtomicUsize::new(0);
         let failure: Mutex<Option<StudyError>> = Mutex::new(None);
@@ -431,7 +445,7 @@ impl Runner {
                         Ok(out) => {
                             *slots[i].lock().expect("not poisoned") = Some(out);
                             ran.fetch_add(1, Ordering::SeqCst);
-                            bar.inc(1);
+                            tick.inc();
                         }
                         Err(e) => {
                             failure.lock().expect("not poisoned").get_or_insert(e);
@@ -456,7 +470,7 @@ impl Runner {
         ids: &[(String, String, u64)],
         todo: &[usize],
         slots: &[Mutex<Option<T::Output>>],
-        bar: &indicatif::ProgressBar,
+        tick: &Tick,
     ) -> Result<usize, StudyError> {
         if todo.is_empty() {
             return Ok(0);
@@ -507,11 +521,35 @@ impl Runner {
             self.store(&self.path_of(k, f, *s), k, f, *s, &out)?;
             *slot = Some(out);
             ran += 1;
-            bar.inc(1);
+            tick.inc();
             Ok(())
         };
         remote.execute(&batch, &mut done)?;
         Ok(ran)
+    }
+}
+
+/// A run's progress: the bar on a terminal, and the observer.
+struct Tick<'a> {
+    bar: indicatif::ProgressBar,
+    observer: Option<&'a (dyn Fn(usize, usize) + Send + Sync)>,
+    done: AtomicUsize,
+    total: usize,
+}
+
+impl Tick<'_> {
+    fn inc(&self) {
+        self.bar.inc(1);
+        // each count is reported once (threads may report theirs out of order)
+        let n = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+        if let Some(f) = self.observer {
+            f(n, self.total);
+        }
+    }
+    fn report(&self) {
+        if let Some(f) = self.observer {
+            f(self.done.load(Ordering::SeqCst), self.total);
+        }
     }
 }
 

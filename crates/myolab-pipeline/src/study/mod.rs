@@ -13,6 +13,8 @@ pub struct Execution {
     pub threads: Option<usize>,
     /// A progress bar on stderr when it is a terminal.
     pub progress: bool,
+    /// Told `(finished, total)` of each stage as its tasks finish ([`myolab_study::Runner::observer`]).
+    pub observer: Option<Arc<dyn Fn(usize, usize) + Send + Sync>>,
     /// Run pending tasks on this executor instead (Python's Ray executor): results come
     /// back to this process, which stores them and writes every output.
     pub remote: Option<Arc<dyn myolab_study::Remote>>,
@@ -23,6 +25,7 @@ impl Default for Execution {
         Self {
             threads: None,
             progress: true,
+            observer: None,
             remote: None,
         }
     }
@@ -43,6 +46,7 @@ impl Execution {
             runner.threads = n.max(1);
         }
         runner.progress = self.progress;
+        runner.observer = self.observer.clone();
         runner.remote = self.remote.clone();
         runner
     }
