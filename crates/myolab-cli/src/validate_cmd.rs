@@ -116,7 +116,13 @@ pub fn fit_cmd(
                     continue; // one figure per trial
                 }
                 let d = &data[&w.trial];
-                let (pred, act) = fitted_curve(&plan, &fitted.model, fitted.length_offset_mm, d)?;
+                let (pred, act) = fitted_curve(
+                    &plan,
+                    &fitted.model,
+                    fitted.length_offset_mm,
+                    fitted.activation.as_ref(),
+                    d,
+                )?;
                 let shaded: Vec<(String, f64, f64)> = windows
                     .iter()
                     .filter(|x| x.trial == w.trial)

@@ -301,6 +301,14 @@ impl From<&StimulusActivation> for ActivationFile {
 }
 
 impl ActivationFile {
+    /// `first_order` or `low_pass`, as in the `kind` key.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ActivationFile::FirstOrder { .. } => "first_order",
+            ActivationFile::LowPass { .. } => "low_pass",
+        }
+    }
+
     pub fn build(&self) -> std::result::Result<StimulusActivation, myolab_core::ParamError> {
         match *self {
             ActivationFile::FirstOrder {

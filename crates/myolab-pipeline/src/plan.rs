@@ -13,7 +13,7 @@
 
 use crate::error::{ConfigError, Error, Result};
 use crate::experiment::{BuiltModel, ModelCfg};
-use myolab_core::activation::ActivationSignal;
+use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::model::two_element::Inversion;
 use myolab_core::model::{TwoElement, TwoElementParams};
 use myolab_core::signal::smooth::savitzky_golay;
@@ -36,6 +36,11 @@ pub struct Plan {
     pub model: ModelCfg,
     #[serde(default)]
     pub recordings: RecordingsCfg,
+    /// The stimulus-driven activation (the muscle file's `[activation]` table): its kind and
+    /// the start (or fixed) values of its parameters, for windows and predictions whose
+    /// `activation = { fit = KIND }`. Default: [`default_stimulus_activation`] of that kind.
+    #[serde(default)]
+    pub activation: Option<crate::muscle::ActivationFile>,
     #[serde(default, rename = "trial")]
     pub trials: Vec<TrialCfg>,
     #[serde(default)]
@@ -167,7 +172,7 @@ pub struct WindowCfg {
     pub start_s: f64,
     pub end_s: f64,
     pub kind: WindowKind,
-    pub activation: f64,
+    pub activation: WindowActivation,
     #[serde(default)]
     pub velocity: VelocityCfg,
     #[serde(default = "one")]
@@ -177,6 +182,23 @@ pub struct WindowCfg {
     pub every: Option<usize>,
 }
 
+/// A fit window's activation: a constant (`activation = 1.0`), or the trial's stimuli through
+/// the plan's stimulus-driven activation, whose parameters can be fitted (`activation = {
+/// fit = "first_order" }`; trace windows only).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum WindowActivation {
+    Level(f64),
+    Stimulus(FitActivation),
+}
+
+/// `{ fit = "first_order" | "low_pass" }`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitActivation {
+    pub fit: String,
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ActivationSource {
@@ -184,6 +206,32 @@ pub enum ActivationSource {
     Invert(String),
     /// A constant activation.
     Constant(f64),
+    /// The trial's own stimuli through the stimulus-driven activation (`first_order` or
+    /// `low_pass`) that [fit] fitted, or that the model file or the plan's [activation] gives.
+    Fit(String),
+}
+
+/// The stimulus-driven activation a plan starts from when its `[activation]` table is absent:
+/// first order with `tau_act_s = 0.01`, `tau_deact_s = 0.04` (`low_pass`: `tau_s = 0.02`),
+/// an active state of `pulse_width_s = 0.004` per stimulus and `emd_s = 0.002` (values of the
+/// order of a mammalian fast muscle at body temperature; start values for a fit, to be
+/// replaced by the muscle's own). `kind` is `first_order` or `low_pass`.
+pub fn default_stimulus_activation(kind: &str) -> Option<crate::muscle::ActivationFile> {
+    use crate::muscle::ActivationFile;
+    match kind {
+        "first_order" => Some(ActivationFile::FirstOrder {
+            tau_act_s: 0.01,
+            tau_deact_s: 0.04,
+            pulse_width_s: 0.004,
+            emd_s: 0.002,
+        }),
+        "low_pass" => Some(ActivationFile::LowPass {
+            tau_s: 0.02,
+            pulse_width_s: 0.004,
+            emd_s: 0.002,
+        }),
+        _ => None,
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -208,6 +256,8 @@ pub struct TrialData {
     /// Smoothed length and its derivative.
     pub smooth_length_mm: Vec<f64>,
     pub velocity_mm_per_s: Vec<f64>,
+    /// Stimulus times (s, on the recording's clock) from its stimulus channel, if any.
+    pub stimuli_s: Vec<f64>,
 }
 
 /// The plan's model, which must be the two-element model.
@@ -236,6 +286,68 @@ pub fn two_element(cfg: &ModelCfg) -> Result<TwoElement> {
 }
 
 impl Plan {
+    /// The stimulus-driven activation that the plan's windows and predictions name with
+    /// `{ fit = KIND }`: the [activation] table, else [`default_stimulus_activation`] of that
+    /// kind; one kind for the whole plan. `None` when neither names one.
+    pub fn stimulus_activation(&self) -> Result<Option<StimulusActivation>> {
+        let mut named: Vec<(String, &str)> = Vec::new();
+        if let Some(fit) = &self.fit {
+            for (i, w) in fit.windows.iter().enumerate() {
+                if let WindowActivation::Stimulus(f) = &w.activation {
+                    named.push((format!("fit.window.{i}"), f.fit.as_str()));
+                }
+            }
+        }
+        for (i, p) in self.predictions.iter().enumerate() {
+            if let ActivationSource::Fit(kind) = &p.activation {
+                named.push((format!("predict.{i}"), kind.as_str()));
+            }
+        }
+        for (table, kind) in &named {
+            if default_stimulus_activation(kind).is_none() {
+                return Err(ConfigError::new(
+                    table,
+                    "activation",
+                    format!("`fit = \"{kind}\"`: known stimulus-driven activations are first_order and low_pass"),
+                )
+                .into());
+            }
+        }
+        let file = match (&self.activation, named.first()) {
+            (Some(a), _) => *a,
+            (None, Some((_, kind))) => default_stimulus_activation(kind).expect("checked"),
+            (None, None) => return Ok(None),
+        };
+        if let Some((table, kind)) = named.iter().find(|(_, k)| *k != file.kind()) {
+            let given = if self.activation.is_some() {
+                "the [activation] table"
+            } else {
+                "another window or prediction"
+            };
+            return Err(ConfigError::new(
+                table,
+                "activation",
+                format!(
+                    "`fit = \"{kind}\"`, but {given} is {}: a plan has one stimulus-driven activation",
+                    file.kind()
+                ),
+            )
+            .into());
+        }
+        Ok(Some(
+            file.build()
+                .map_err(|e| ConfigError::param("activation", e))?,
+        ))
+    }
+
+    /// The kind of the plan's stimulus-driven activation, for messages.
+    fn activation_kind(&self) -> &'static str {
+        match self.stimulus_activation() {
+            Ok(Some(a)) => crate::muscle::ActivationFile::from(&a).kind(),
+            _ => "stimulus-driven",
+        }
+    }
+
     /// The [[trial]] named `name`, which the key `key` of `table` refers to.
     pub fn trial_cfg(&self, name: &str, table: &str) -> Result<&TrialCfg> {
         self.trial_ref(name, table, "trial")
@@ -342,6 +454,7 @@ impl Plan {
                     force_n: force.iter().map(|f| f * to_n).collect(),
                     smooth_length_mm: s.values,
                     velocity_mm_per_s: s.derivatives,
+                    stimuli_s: rec.stimulus_times_s.clone(),
                 },
             );
         }
@@ -355,6 +468,7 @@ impl Plan {
         base: TwoElementParams,
         data: &BTreeMap<String, TrialData>,
     ) -> Result<HillFit> {
+        let stimulus_activation = self.stimulus_activation()?;
         let mut free: Vec<FreeParameter> = Vec::new();
         for (i, p) in fit.parameters.iter().enumerate() {
             let table = format!("fit.parameter.{i}");
@@ -372,12 +486,20 @@ impl Plan {
                     format!("parameter `{}` is listed twice in [fit]", p.name),
                 ));
             }
-            if !HillFit::knows(&p.name) {
+            let of_activation = stimulus_activation.as_ref().and_then(|a| a.get(&p.name));
+            if !HillFit::knows(&p.name) && of_activation.is_none() {
+                let activation_names = match &stimulus_activation {
+                    Some(a) => format!(", and of the {} activation: {}", self.activation_kind(), a.names().join(", ")),
+                    None if StimulusActivation::ALL_NAMES.contains(&p.name.as_str()) => {
+                        " (an activation parameter: give a window `activation = { fit = \"first_order\" }` or \"low_pass\")".into()
+                    }
+                    None => String::new(),
+                };
                 return Err(ConfigError {
                     table,
                     key: "name".into(),
                     message: format!(
-                        "unknown parameter `{}`; fittable: {LENGTH_OFFSET}, {}",
+                        "unknown parameter `{}`; fittable: {LENGTH_OFFSET}, {}{activation_names}",
                         p.name,
                         TwoElementParams::NAMES.join(", ")
                     ),
@@ -386,6 +508,8 @@ impl Plan {
             }
             let current = if p.name == LENGTH_OFFSET {
                 self.recordings.length_offset_mm
+            } else if let Some(v) = of_activation {
+                v
             } else {
                 base.get(&p.name).expect("known name")
             };
@@ -473,10 +597,53 @@ impl Plan {
             })?;
             let name = format!("{} {}-{} s", w.trial, w.start_s, w.end_s);
             let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+            let level = match (&w.activation, w.kind) {
+                (WindowActivation::Level(a), _) => Some(*a),
+                (WindowActivation::Stimulus(_), WindowKind::Steady) => {
+                    return Err(ConfigError::new(
+                        &table,
+                        "activation",
+                        "a steady window compares with the steady state at one activation: give a number, or make it kind = \"trace\" to drive it by the stimuli",
+                    )
+                    .into())
+                }
+                (WindowActivation::Stimulus(_), WindowKind::Trace) => None,
+            };
+            let activation = match level {
+                Some(a) => TraceActivation::Constant(a),
+                None => {
+                    if d.stimuli_s.is_empty() {
+                        return Err(ConfigError::new(
+                            &table,
+                            "activation",
+                            format!(
+                                "window {} (trial `{}`) is driven by the stimuli, but the recording has no stimulus channel (or no stimulus in it)",
+                                i + 1,
+                                w.trial
+                            ),
+                        )
+                        .into());
+                    }
+                    if let Some(t) = d.stimuli_s.iter().find(|&&t| t < w.start_s) {
+                        return Err(ConfigError::new(
+                            &table,
+                            "start_s",
+                            format!(
+                                "window {} (trial `{}`) starts at {} s, after the stimulus at {t} s: a stimulus-driven window starts at rest, before the first stimulus",
+                                i + 1,
+                                w.trial,
+                                w.start_s
+                            ),
+                        )
+                        .into());
+                    }
+                    TraceActivation::Stimuli(d.stimuli_s.clone())
+                }
+            };
             match w.kind {
                 WindowKind::Steady => steady.push(SteadyWindow {
                     name,
-                    activation: w.activation,
+                    activation: level.expect("steady windows have a level"),
                     lengths_mm: pick(&d.smooth_length_mm),
                     velocities_mm_per_s: match w.velocity {
                         VelocityCfg::Measured => pick(&d.velocity_mm_per_s),
@@ -487,7 +654,7 @@ impl Plan {
                 }),
                 WindowKind::Trace => trace.push(TraceWindow {
                     name,
-                    activation: TraceActivation::Constant(w.activation),
+                    activation,
                     times_s: pick(&d.time_s),
                     lengths_mm: pick(&d.smooth_length_mm),
                     forces_n: pick(&d.force_n),
@@ -500,7 +667,7 @@ impl Plan {
         Ok(HillFit {
             base,
             length_offset_mm: self.recordings.length_offset_mm,
-            stimulus_activation: None,
+            stimulus_activation,
             free,
             steady,
             trace,

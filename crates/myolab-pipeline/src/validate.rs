@@ -3,8 +3,8 @@
 //! they compute nothing of their own.
 
 use crate::error::{ConfigError, Error, Result};
-use crate::plan::{self, ActivationSource, Inverted, Plan, TrialData};
-use myolab_core::activation::ActivationSignal;
+use crate::plan::{self, ActivationSource, Inverted, Plan, TrialData, WindowActivation};
+use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::metrics;
 use myolab_core::model::{TwoElement, TwoElementParams};
 use myolab_fit::hill::{HillFit, HillFitted};
@@ -195,11 +195,13 @@ pub struct FittedModel {
     pub parameters: TwoElementParams,
 }
 
-/// A fitted model: the two-element model, the length offset (mm) and the report.
+/// A fitted model: the two-element model, the length offset (mm), the stimulus-driven
+/// activation (when the plan has one) and the report.
 #[derive(Debug, Clone)]
 pub struct Fitted {
     pub model: TwoElement,
     pub length_offset_mm: f64,
+    pub activation: Option<StimulusActivation>,
     pub report: FitReport,
 }
 
@@ -226,11 +228,13 @@ pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitte
     let HillFitted {
         params,
         length_offset_mm,
+        stimulus_activation,
         ..
     } = fitted;
     Ok(Fitted {
         model: TwoElement::new(params)?,
         length_offset_mm,
+        activation: stimulus_activation,
         report,
     })
 }
@@ -300,7 +304,10 @@ pub fn fitted_toml(fitted: &Fitted, plan_path: &Path) -> String {
             parameters: *fitted.model.params(),
         },
         length_offset_mm: fitted.length_offset_mm,
-        activation: None,
+        activation: fitted
+            .activation
+            .as_ref()
+            .map(crate::muscle::ActivationFile::from),
         fit: Some(toml::Value::Table(report_table(&fitted.report))),
         characterize: None,
     };
@@ -391,22 +398,43 @@ pub fn load_model_file(path: &Path) -> Result<(FittedFile, TwoElement)> {
     Ok((f, m))
 }
 
-/// Read a file written by `myolab fit`: the model and the length offset (mm).
-pub fn load_fitted(path: &Path) -> Result<(TwoElement, f64)> {
+/// Read a file written by `myolab fit`: the model, the length offset (mm), and the
+/// stimulus-driven activation when the file has an `[activation]` table.
+pub fn load_fitted(path: &Path) -> Result<(TwoElement, f64, Option<StimulusActivation>)> {
     let (f, m) = load_model_file(path)?;
-    Ok((m, f.length_offset_mm))
+    let activation = f
+        .activation
+        .map(|a| a.build())
+        .transpose()
+        .map_err(|e| Error::Fitted {
+            path: path.to_path_buf(),
+            problem: format!("[activation] {e}"),
+        })?;
+    Ok((m, f.length_offset_mm, activation))
 }
 
 /// The fitted model's force through a whole fit trial, driven by the activation the fit used:
 /// each fit window's activation inside the window, held from the preceding window between
-/// windows (the first window's before it). Returns the force (N) and the activation per
-/// sample.
+/// windows (the first window's before it); a trial with a stimulus-driven window is driven by
+/// its stimuli through `stimulus_activation` throughout. Returns the force (N) and the
+/// activation per sample.
 pub fn fitted_curve(
     plan: &Plan,
     m: &TwoElement,
     offset: f64,
+    stimulus_activation: Option<&StimulusActivation>,
     d: &TrialData,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
+    let driven = plan.fit.as_ref().is_some_and(|f| {
+        f.windows
+            .iter()
+            .any(|w| w.trial == d.name && matches!(w.activation, WindowActivation::Stimulus(_)))
+    });
+    if let (true, Some(sa)) = (driven, stimulus_activation) {
+        let act = sa.signal(&d.stimuli_s)?;
+        let pred = plan::predict(m, offset, d, &act, plan.recordings.step_s)?;
+        return Ok((pred, d.time_s.iter().map(|&t| act.value(t)).collect()));
+    }
     let mut windows: Vec<(f64, f64, f64)> = plan
         .fit
         .as_ref()
@@ -414,7 +442,10 @@ pub fn fitted_curve(
             f.windows
                 .iter()
                 .filter(|w| w.trial == d.name)
-                .map(|w| (w.start_s, w.end_s, w.activation))
+                .filter_map(|w| match w.activation {
+                    WindowActivation::Level(a) => Some((w.start_s, w.end_s, a)),
+                    WindowActivation::Stimulus(_) => None,
+                })
                 .collect()
         })
         .unwrap_or_default();
@@ -540,10 +571,10 @@ pub fn validate(
     if plan.predictions.is_empty() {
         return Err(Error::Plan("the plan has no [[predict]] tables"));
     }
-    let (m, offset, fitted, model_desc) = match source {
+    let (m, offset, stimulus_activation, fitted, model_desc) = match source {
         ModelSource::File(mf) => {
-            let (m, offset) = load_fitted(mf)?;
-            (m, offset, None, mf.display().to_string())
+            let (m, offset, sa) = load_fitted(mf)?;
+            (m, offset, sa, None, mf.display().to_string())
         }
         ModelSource::Plan if plan.fit.is_some() => {
             let f = fit_plan(plan, data)?;
@@ -551,6 +582,7 @@ pub fn validate(
             (
                 f.model.clone(),
                 f.length_offset_mm,
+                f.activation,
                 Some(f),
                 "fitted by the plan's [fit]".to_string(),
             )
@@ -558,6 +590,7 @@ pub fn validate(
         ModelSource::Plan => (
             plan::two_element(&plan.model)?,
             plan.recordings.length_offset_mm,
+            plan.stimulus_activation()?,
             None,
             "the plan's [model]".to_string(),
         ),
@@ -599,6 +632,38 @@ pub fn validate(
                 0,
                 0,
             ),
+            ActivationSource::Fit(kind) => {
+                let sa = stimulus_activation.as_ref().ok_or_else(|| {
+                    ConfigError::new(
+                        &table,
+                        "activation",
+                        format!("`fit = \"{kind}\"`: the model file has no [activation] table (fit it with a plan whose windows are stimulus-driven, or use `myolab characterize`)"),
+                    )
+                })?;
+                let has = crate::muscle::ActivationFile::from(sa).kind();
+                if has != kind {
+                    return Err(ConfigError::new(
+                        &table,
+                        "activation",
+                        format!("`fit = \"{kind}\"`, but the model's activation is {has}"),
+                    )
+                    .into());
+                }
+                if d.stimuli_s.is_empty() {
+                    return Err(ConfigError::new(
+                        &table,
+                        "activation",
+                        format!("[[predict]] `{}` is driven by its stimuli, but its recording has no stimulus channel (or no stimulus in it)", p.trial),
+                    )
+                    .into());
+                }
+                (
+                    sa.signal(&d.stimuli_s)?,
+                    format!("{kind} activation from its {} stimuli", d.stimuli_s.len()),
+                    0,
+                    0,
+                )
+            }
         };
         let pred = plan::predict(&m, offset, d, &act, plan.recordings.step_s)?;
         let (lo, hi) = (
@@ -665,6 +730,7 @@ mod tests {
         let fitted = Fitted {
             model: TwoElement::new(myolab_core::model::presets::cat_soleus()).unwrap(),
             length_offset_mm: 64.0,
+            activation: None,
             report: FitReport {
                 estimates: vec![Estimate {
                     name: myolab_fit::hill::LENGTH_OFFSET.into(),
@@ -687,7 +753,8 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("f.toml");
         std::fs::write(&p, &text).unwrap();
-        let (m2, off) = load_fitted(&p).unwrap();
+        let (m2, off, act) = load_fitted(&p).unwrap();
+        assert!(act.is_none());
         assert_eq!(m2.params(), fitted.model.params());
         assert_eq!(off, 64.0);
         let table: toml::Table = toml::from_str(&text).unwrap();
