@@ -42,6 +42,7 @@ __all__ = [
     "characterize",
     "predict",
     "osim",
+    "compare",
     "analyze",
     "sweep",
     "study",
@@ -176,6 +177,25 @@ def osim(
         float(duration), float(rate),
     )
     return Trace(names, arrays, json.loads(summary))
+
+
+def compare(plans: Sequence[PathLike]) -> Dict[str, Any]:
+    """Several plans on the same trials, as ``myolab compare``: the object ``compare --json``
+    prints (``trials``; per plan its ``trials`` with ``percent_rms``, ``nrmsd`` and the
+    leave-one-trial-out ``loo_percent_rms``, its fitted ``parameters``, ``aic``, ``bic``; and
+    ``criteria_comparable``), plus per plan ``predictions`` (trial → predicted force, N) and
+    ``recordings`` (trial → ``{"time_s", "force_N", "length_mm"}``) as numpy arrays.
+    """
+    text, predictions, recordings, warnings = _myolab.compare([os.fspath(p) for p in plans])
+    _warn(warnings)
+    out = json.loads(text)
+    for plan, arrays in zip(out["plans"], predictions):
+        plan["predictions"] = dict(zip(out["trials"], arrays))
+    out["recordings"] = {
+        t: dict(zip(("time_s", "force_N", "length_mm"), arrays))
+        for t, arrays in zip(out["trials"], recordings)
+    }
+    return out
 
 
 def _options(trial=None, columns=None, units=None, gear_ratio=None, invert_position=False) -> str:

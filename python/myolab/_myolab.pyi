@@ -141,5 +141,11 @@ def osim(
 ) -> Tuple[List[str], List[npt.NDArray[np.float64]], str]:
     """(column names, arrays, `osim --json` summary as JSON text without `out`)."""
 
+def compare(
+    plans: List[str],
+) -> Tuple[str, List[List[npt.NDArray[np.float64]]], List[List[npt.NDArray[np.float64]]], List[str]]:
+    """(`compare --json` as JSON text, per plan the predicted force per trial, per trial the
+    recording's time, force and length, warnings)."""
+
 def study_run_tasks(study: str, context: str, specs: List[Tuple[str, int]]) -> List[Tuple[str, str]]:
     """A remote worker's part of a study: `(key, output_json)` per `(spec, seed)`."""

@@ -448,6 +448,36 @@ fn osim<'py>(
     ))
 }
 
+/// `compare`: (the object `compare --json` prints, per plan and trial the predicted force, per
+/// trial the recording's time, force and length, warnings).
+#[pyfunction]
+#[allow(clippy::type_complexity)] // the three groups of arrays the wrapper names
+fn compare<'py>(
+    py: Python<'py>,
+    plans: Vec<PathBuf>,
+) -> PyResult<(
+    String,
+    Vec<Vec<Bound<'py, PyArray1<f64>>>>,
+    Vec<Vec<Bound<'py, PyArray1<f64>>>>,
+    Vec<String>,
+)> {
+    let c = py
+        .allow_threads(|| myolab_pipeline::compare::compare(&plans, None))
+        .map_err(input_error)?;
+    let predictions = c.plans.iter().map(|p| arrays(py, &p.predictions)).collect();
+    let recordings = c
+        .data
+        .iter()
+        .map(|d| {
+            arrays(
+                py,
+                &[d.time_s.clone(), d.force_n.clone(), d.length_mm.clone()],
+            )
+        })
+        .collect();
+    Ok((to_json(&c)?, predictions, recordings, c.warnings.clone()))
+}
+
 /// A remote worker's part of a study: rebuild the tasks of `study` from their specs and the
 /// study's `context`, run each with its seed, and return `(key, output_json)` per spec.
 #[pyfunction]
@@ -669,5 +699,6 @@ fn _myolab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study_perreault, m)?)?;
     m.add_function(wrap_pyfunction!(study_run_tasks, m)?)?;
     m.add_function(wrap_pyfunction!(osim, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
     Ok(())
 }

@@ -3,6 +3,7 @@
 mod analyze_cmd;
 mod bluemel_cmd;
 mod characterize_cmd;
+mod compare_cmd;
 mod demo;
 mod models_cmd;
 mod osim_cmd;
@@ -157,6 +158,19 @@ enum Command {
         /// Write a figure per recording into --out.
         #[arg(long)]
         plot: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run several plans (models, or ways of fitting one) on the same trials and compare
+    /// them: per-trial percent RMS and NRMSD, leave-one-trial-out errors, fitted parameters,
+    /// AIC and BIC.
+    Compare {
+        /// Plans predicting the same trials from the same recordings.
+        #[arg(required = true, num_args = 2..)]
+        plans: Vec<PathBuf>,
+        /// Output folder: compare.json, compare.csv, compare.md and a figure per trial.
+        #[arg(long)]
+        out: Option<PathBuf>,
         #[arg(long)]
         json: bool,
     },
@@ -352,6 +366,9 @@ fn dispatch(cli: Cli) -> Result<()> {
             json,
         } => {
             characterize_cmd::predict_cmd(&muscle, &recordings, out.as_deref(), &select, plot, json)
+        }
+        Command::Compare { plans, out, json } => {
+            compare_cmd::compare_cmd(&plans, out.as_deref(), json)
         }
         Command::Screen {
             references,

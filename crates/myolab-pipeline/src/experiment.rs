@@ -50,6 +50,17 @@ pub enum ModelKind {
     FourElementMassless,
 }
 
+impl ModelKind {
+    /// The name the `kind` key takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::TwoElement => "two_element",
+            ModelKind::FourElement => "four_element",
+            ModelKind::FourElementMassless => "four_element_massless",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelCfg {

@@ -13,6 +13,7 @@
 pub mod analyze;
 pub mod catalogue;
 pub mod characterize;
+pub mod compare;
 pub mod error;
 pub mod experiment;
 mod locate;

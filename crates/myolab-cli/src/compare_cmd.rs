@@ -1,0 +1,46 @@
+//! `myolab compare PLAN... [--out DIR] [--json]`: a shell over
+//! [`myolab_pipeline::compare`]: checks the outputs, runs, writes the table and figures,
+//! prints.
+
+use anyhow::Result;
+use myolab_io::atomic::write_string_atomic;
+use myolab_io::output::{Outputs, StagedDir};
+use myolab_pipeline::compare::compare;
+use myolab_pipeline::validate::file_stem;
+use std::path::{Path, PathBuf};
+
+pub fn compare_cmd(plans: &[PathBuf], out: Option<&Path>, json: bool) -> Result<()> {
+    Outputs::new()
+        .reads_all("plan", plans)
+        .maybe_dir("--out", out)
+        .check()?;
+    let c = compare(plans, Some(&|s: &str| eprintln!("{s}")))?;
+    for w in &c.warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some(dir) = out {
+        let staged = StagedDir::begin(dir, "compare")?;
+        write_string_atomic(
+            &staged.path().join("compare.json"),
+            &serde_json::to_string_pretty(&c)?,
+        )?;
+        write_string_atomic(&staged.path().join("compare.csv"), &c.csv())?;
+        write_string_atomic(&staged.path().join("compare.md"), &c.markdown())?;
+        for (i, t) in c.trials.iter().enumerate() {
+            write_string_atomic(
+                &staged.path().join(format!("{}.svg", file_stem(t))),
+                &c.figure(i).to_svg(),
+            )?;
+        }
+        staged.commit()?;
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&c)?);
+    } else {
+        print!("{}", c.markdown());
+        if let Some(dir) = out {
+            println!("-> {}", dir.display());
+        }
+    }
+    Ok(())
+}
