@@ -56,6 +56,9 @@ pub struct PlanResult {
     pub rss_n2: Option<f64>,
     pub aic: Option<f64>,
     pub bic: Option<f64>,
+    /// What makes its fit untrustworthy (as `validate` would refuse it without
+    /// `--accept-poor-fit`): compared anyway, and said.
+    pub fit_problems: Vec<String>,
     pub trials: Vec<TrialResult>,
     /// Mean percent RMS over the trials, and over their leave-one-out errors (when every
     /// trial has one).
@@ -86,7 +89,8 @@ pub struct Comparison {
 }
 
 /// Run every plan and compare them. Refused, before any fit, when the plans do not predict
-/// the same trials from the same recordings. `progress` is told each step.
+/// the same trials from the same recordings. A fit with problems (which `validate` refuses
+/// unless accepted) is compared anyway, its problems listed. `progress` is told each step.
 pub fn compare(paths: &[PathBuf], progress: Option<&dyn Fn(&str)>) -> Result<Comparison> {
     let say = |s: &str| {
         if let Some(f) = progress {
@@ -306,6 +310,9 @@ fn plan_result(
         rss_n2: rss,
         aic,
         bic,
+        fit_problems: report.map_or(vec![], |r| {
+            r.problems.iter().map(|p| p.to_string()).collect()
+        }),
         mean_percent_rms: mean(&errs),
         mean_loo_percent_rms: loo.map(|v| mean(&v)),
         trials: results,

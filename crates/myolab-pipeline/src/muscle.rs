@@ -262,7 +262,8 @@ pub struct Muscle {
     pub activation: StimulusActivation,
 }
 
-/// The `[activation]` table of a muscle file.
+/// The `[activation]` table of a muscle file (and of a plan): the kind and its values, and
+/// optionally a slow component (`slow_fraction` with `tau_slow_s`, both or neither).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ActivationFile {
@@ -271,16 +272,28 @@ pub enum ActivationFile {
         tau_deact_s: f64,
         pulse_width_s: f64,
         emd_s: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        slow_fraction: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_slow_s: Option<f64>,
     },
     LowPass {
         tau_s: f64,
         pulse_width_s: f64,
         emd_s: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        slow_fraction: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tau_slow_s: Option<f64>,
     },
 }
 
 impl From<&StimulusActivation> for ActivationFile {
     fn from(a: &StimulusActivation) -> Self {
+        let (slow_fraction, tau_slow_s) = match a.slow() {
+            Some(s) => (Some(s.fraction), Some(s.tau_s)),
+            None => (None, None),
+        };
         match a.dynamics() {
             StimulusDynamics::FirstOrder {
                 tau_act_s,
@@ -290,11 +303,15 @@ impl From<&StimulusActivation> for ActivationFile {
                 tau_deact_s,
                 pulse_width_s: a.pulse_width_s(),
                 emd_s: a.emd_s(),
+                slow_fraction,
+                tau_slow_s,
             },
             StimulusDynamics::LowPass { tau_s } => ActivationFile::LowPass {
                 tau_s,
                 pulse_width_s: a.pulse_width_s(),
                 emd_s: a.emd_s(),
+                slow_fraction,
+                tau_slow_s,
             },
         }
     }
@@ -310,25 +327,49 @@ impl ActivationFile {
     }
 
     pub fn build(&self) -> std::result::Result<StimulusActivation, myolab_core::ParamError> {
-        match *self {
+        let (a, slow) = match *self {
             ActivationFile::FirstOrder {
                 tau_act_s,
                 tau_deact_s,
                 pulse_width_s,
                 emd_s,
-            } => StimulusActivation::new(
-                StimulusDynamics::FirstOrder {
-                    tau_act_s,
-                    tau_deact_s,
-                },
-                emd_s,
-                pulse_width_s,
+                slow_fraction,
+                tau_slow_s,
+            } => (
+                StimulusActivation::new(
+                    StimulusDynamics::FirstOrder {
+                        tau_act_s,
+                        tau_deact_s,
+                    },
+                    emd_s,
+                    pulse_width_s,
+                )?,
+                (slow_fraction, tau_slow_s),
             ),
             ActivationFile::LowPass {
                 tau_s,
                 pulse_width_s,
                 emd_s,
-            } => StimulusActivation::new(StimulusDynamics::LowPass { tau_s }, emd_s, pulse_width_s),
+                slow_fraction,
+                tau_slow_s,
+            } => (
+                StimulusActivation::new(StimulusDynamics::LowPass { tau_s }, emd_s, pulse_width_s)?,
+                (slow_fraction, tau_slow_s),
+            ),
+        };
+        match slow {
+            (None, None) => Ok(a),
+            (Some(f), Some(tau)) => a.with_slow(f, tau),
+            (Some(f), None) => Err(myolab_core::ParamError::new(
+                "tau_slow_s",
+                f,
+                "a slow component needs both slow_fraction and tau_slow_s",
+            )),
+            (None, Some(tau)) => Err(myolab_core::ParamError::new(
+                "slow_fraction",
+                tau,
+                "a slow component needs both slow_fraction and tau_slow_s",
+            )),
         }
     }
 }

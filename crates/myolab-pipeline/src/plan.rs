@@ -224,11 +224,15 @@ pub fn default_stimulus_activation(kind: &str) -> Option<crate::muscle::Activati
             tau_deact_s: 0.04,
             pulse_width_s: 0.004,
             emd_s: 0.002,
+            slow_fraction: None,
+            tau_slow_s: None,
         }),
         "low_pass" => Some(ActivationFile::LowPass {
             tau_s: 0.02,
             pulse_width_s: 0.004,
             emd_s: 0.002,
+            slow_fraction: None,
+            tau_slow_s: None,
         }),
         _ => None,
     }

@@ -42,6 +42,7 @@ fn each_plan_scores_as_its_own_validation_and_leaves_each_fitted_trial_out() {
     assert_eq!((c.plans[0].parameters, c.plans[1].parameters), (5, 4));
     assert!(c.criteria_comparable);
     for (p, path) in c.plans.iter().zip(&plans) {
+        assert!(p.fit_problems.is_empty(), "{:?}", p.fit_problems);
         let (plan, _) = load_plan(path).unwrap();
         let (data, _) = plan.load_trials(&plan_dir(path)).unwrap();
         let run = validate(&plan, path, &data, ModelSource::Plan, true).unwrap();

@@ -146,3 +146,139 @@ fn a_stimulus_driven_prediction_needs_a_model_with_an_activation() {
         "{e}"
     );
 }
+
+/// A twitch and a tetanus of a muscle whose activation has a slow component (a quarter of it
+/// relaxes with 0.15 s), simulated at 2 kHz with 0.02 N of noise and written as CSVs in `dir`.
+fn slow_recordings(dir: &Path) -> [PathBuf; 2] {
+    use myolab_core::activation::{StimulusActivation, StimulusDynamics};
+    use myolab_core::model::{presets, TwoElement};
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let model = TwoElement::new(myolab_core::model::TwoElementParams {
+        f_max_n: 20.0,
+        v_max_lopt_per_s: 6.0,
+        ..presets::cat_soleus()
+    })
+    .unwrap();
+    let act = StimulusActivation::new(
+        StimulusDynamics::FirstOrder {
+            tau_act_s: 0.012,
+            tau_deact_s: 0.04,
+        },
+        0.003,
+        0.004,
+    )
+    .unwrap()
+    .with_slow(0.25, 0.15)
+    .unwrap();
+    let rate = 2000.0;
+    let t: Vec<f64> = (0..=1200).map(|k| k as f64 / rate).collect();
+    let lengths = vec![65.0; t.len()];
+    let mut out = Vec::new();
+    for (name, stimuli, seed) in [
+        ("twitch", vec![0.02], 1u64),
+        (
+            "tetanus",
+            (0..30)
+                .map(|k| 0.02 + k as f64 * 0.01)
+                .collect::<Vec<f64>>(),
+            2,
+        ),
+    ] {
+        let a = act.signal(&stimuli).unwrap();
+        let f = myolab_fit::hill::force_at_samples(&model, &t, &lengths, &a, 2e-5).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, 0.02).unwrap();
+        let ks: Vec<usize> = stimuli
+            .iter()
+            .map(|s| (s * rate).round() as usize)
+            .collect();
+        let mut s = String::from("time (s),length (mm),force (N),stimulus\n");
+        for k in 0..t.len() {
+            let stim = u8::from(ks.contains(&k));
+            s.push_str(&format!(
+                "{:.6},0,{:.6},{stim}\n",
+                t[k],
+                f[k] + noise.sample(&mut rng)
+            ));
+        }
+        let p = dir.join(format!("{name}.csv"));
+        std::fs::write(&p, s).unwrap();
+        out.push(p);
+    }
+    [out[0].clone(), out[1].clone()]
+}
+
+/// A plan fitting F_max and the activation to the two recordings, with or without a slow
+/// component in its [activation] table (start values off the truth).
+fn slow_plan(dir: &Path, files: &[PathBuf; 2], slow: bool) -> PathBuf {
+    let (slow_values, slow_params) = if slow {
+        (
+            "slow_fraction = 0.1\ntau_slow_s = 0.3\n",
+            "  { name = \"slow_fraction\", min = 0.0, max = 0.9 },\n  { name = \"tau_slow_s\", positive = true },\n",
+        )
+    } else {
+        ("", "")
+    };
+    let mut text = format!(
+        "name = \"slow-{slow}\"\n[model]\nkind = \"two_element\"\npreset = \"cat_soleus\"\n[model.parameters]\nv_max_lopt_per_s = 6.0\n\
+         [recordings]\nlength_offset_mm = 65.0\nsmoothing_s = 0.01\n\
+         [activation]\nkind = \"first_order\"\ntau_act_s = 0.02\ntau_deact_s = 0.06\npulse_width_s = 0.004\nemd_s = 0.003\n{slow_values}"
+    );
+    for (name, f) in ["twitch", "tetanus"].iter().zip(files) {
+        text.push_str(&format!(
+            "[[trial]]\nname = \"{name}\"\nfile = {:?}\n",
+            f.display().to_string()
+        ));
+    }
+    text.push_str(&format!(
+        "[fit]\nparameter = [\n  {{ name = \"f_max_n\", positive = true }},\n  {{ name = \"tau_act_s\", positive = true }},\n  {{ name = \"tau_deact_s\", positive = true }},\n{slow_params}]\n"
+    ));
+    for name in ["twitch", "tetanus"] {
+        text.push_str(&format!(
+            "[[fit.window]]\ntrial = \"{name}\"\nstart_s = 0.0\nend_s = 0.6\nkind = \"trace\"\nactivation = {{ fit = \"first_order\" }}\n[[predict]]\ntrial = \"{name}\"\nactivation = {{ fit = \"first_order\" }}\n"
+        ));
+    }
+    let p = dir.join(format!("slow-{slow}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_slow_activation_component_is_recovered_and_missed_without_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = slow_recordings(dir.path());
+    let fit = |slow: bool| {
+        let path = slow_plan(dir.path(), &files, slow);
+        let (plan, _) = load_plan(&path).unwrap();
+        let (data, _) = plan.load_trials(&plan_dir(&path)).unwrap();
+        validate(&plan, &path, &data, ModelSource::Plan, true).unwrap()
+    };
+    let with = fit(true);
+    let report = with.validation.fit.as_ref().unwrap();
+    for (name, truth) in [
+        ("f_max_n", 20.0),
+        ("tau_act_s", 0.012),
+        ("tau_deact_s", 0.04),
+        ("slow_fraction", 0.25),
+        ("tau_slow_s", 0.15),
+    ] {
+        let e = report.estimates.iter().find(|e| e.name == name).unwrap();
+        let z = (e.value - truth) / e.std_error;
+        eprintln!(
+            "{name}: {} ± {} (truth {truth}, z = {z:.2})",
+            e.value, e.std_error
+        );
+        assert!(
+            z.abs() < 4.0 && ((e.value - truth) / truth).abs() < 0.02,
+            "{name}: z = {z}"
+        );
+    }
+    assert!((report.rmse_n - 0.02).abs() < 0.002, "{}", report.rmse_n);
+    // one component cannot hold both the fast rise and the slow tail: its residual is
+    // several times the noise
+    let without = fit(false);
+    let r = without.validation.fit.as_ref().unwrap().rmse_n;
+    eprintln!("without the slow component: RMS residual {r} N");
+    assert!(r > 3.0 * 0.02, "{r}");
+}

@@ -22,6 +22,12 @@ enum Kind {
     },
     /// A prescribed trace, linearly interpolated and held outside its span.
     Sampled { times_s: Vec<f64>, values: Vec<f64> },
+    /// `(1 − f)·a(t) + f·b(t)` of two exponential responses to the same excitation.
+    Mix {
+        a: Box<ActivationSignal>,
+        b: Box<ActivationSignal>,
+        f: f64,
+    },
 }
 
 impl ActivationSignal {
@@ -39,6 +45,33 @@ impl ActivationSignal {
                 inv_tau,
             },
             hint: Cell::new(0),
+        }
+    }
+
+    /// `(1 − f)·a + f·b`, for two responses of first-order dynamics to the same excitation
+    /// (they switch direction at the same times, so on each segment both move towards the
+    /// same target and the mix is monotone there: [`Self::max_until`] stays exact).
+    pub(crate) fn mix(a: ActivationSignal, b: ActivationSignal, f: f64) -> Self {
+        Self {
+            kind: Kind::Mix {
+                a: Box::new(a),
+                b: Box::new(b),
+                f,
+            },
+            hint: Cell::new(0),
+        }
+    }
+
+    /// The times at which the signal's segments start (none for a sampled trace).
+    fn segment_starts(&self) -> Vec<f64> {
+        match &self.kind {
+            Kind::Sampled { .. } => vec![],
+            Kind::Exponential { starts, .. } => starts.clone(),
+            Kind::Mix { a, b, .. } => {
+                let mut v = a.segment_starts();
+                v.extend(b.segment_starts());
+                v
+            }
         }
     }
 
@@ -83,6 +116,13 @@ impl ActivationSignal {
                 .chain(std::iter::once(self.value(t_end)))
                 .chain(a0.first().copied())
                 .fold(init, pick),
+            Kind::Mix { .. } => self
+                .segment_starts()
+                .into_iter()
+                .filter(|s| *s <= t_end)
+                .chain([t_end, f64::NEG_INFINITY])
+                .map(|t| self.value(t))
+                .fold(init, pick),
         }
     }
 
@@ -112,6 +152,7 @@ impl ActivationSignal {
                 }
                 target[i] + (a0[i] - target[i]) * (-(t - starts[i]) * inv_tau[i]).exp()
             }
+            Kind::Mix { a, b, f } => (1.0 - f) * a.value(t) + f * b.value(t),
         }
     }
 }

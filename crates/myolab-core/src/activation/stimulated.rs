@@ -33,11 +33,32 @@ pub enum StimulusDynamics {
 /// et al. (2012); the parameterisation (active-state width, delay) is myolab's, documented in
 /// `docs/characterize.md`. Built only by [`Self::new`] (checked); the muscle file's
 /// `[activation]` table is read through that constructor.
+///
+/// **Optional slow component** ([`Self::with_slow`]): a fraction `f_slow` of the activation
+/// follows the same pulses through first-order dynamics with one slower time constant
+/// `τ_slow` both ways,
+///
+/// ```text
+/// a(t) = (1 − f_slow)·a_fast(t) + f_slow·a_slow(t),   da_slow/dt = (u − a_slow)/τ_slow
+/// ```
+///
+/// the two-fibre-type reading that Blümel et al. (2012, discussion) give for the slow
+/// relaxation their one-τ low-pass misses. Both parts saturate at 1, so a fused train still
+/// reaches `a = 1`; `f_slow = 0` is the one-component activation exactly.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StimulusActivation {
     dynamics: StimulusDynamics,
     emd_s: f64,
     pulse_width_s: f64,
+    slow: Option<SlowComponent>,
+}
+
+/// The slow part of a [`StimulusActivation`]: its share of the activation and its time
+/// constant (both ways).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SlowComponent {
+    pub fraction: f64,
+    pub tau_s: f64,
 }
 
 impl StimulusActivation {
@@ -50,15 +71,50 @@ impl StimulusActivation {
     pub fn pulse_width_s(&self) -> f64 {
         self.pulse_width_s
     }
+    pub fn slow(&self) -> Option<SlowComponent> {
+        self.slow
+    }
 
     /// The names [`Self::get`] and [`Self::with`] take, for this activation's kind.
     pub fn names(&self) -> &'static [&'static str] {
-        match self.dynamics {
-            StimulusDynamics::FirstOrder { .. } => {
+        match (self.dynamics, self.slow.is_some()) {
+            (StimulusDynamics::FirstOrder { .. }, false) => {
                 &["tau_act_s", "tau_deact_s", "pulse_width_s", "emd_s"]
             }
-            StimulusDynamics::LowPass { .. } => &["tau_s", "pulse_width_s", "emd_s"],
+            (StimulusDynamics::FirstOrder { .. }, true) => &[
+                "tau_act_s",
+                "tau_deact_s",
+                "pulse_width_s",
+                "emd_s",
+                "slow_fraction",
+                "tau_slow_s",
+            ],
+            (StimulusDynamics::LowPass { .. }, false) => &["tau_s", "pulse_width_s", "emd_s"],
+            (StimulusDynamics::LowPass { .. }, true) => &[
+                "tau_s",
+                "pulse_width_s",
+                "emd_s",
+                "slow_fraction",
+                "tau_slow_s",
+            ],
         }
+    }
+
+    /// This activation with a slow component ([`SlowComponent`]): `fraction` in [0, 1),
+    /// `tau_slow_s` > 0.
+    pub fn with_slow(mut self, fraction: f64, tau_slow_s: f64) -> Result<Self, ParamError> {
+        if !(0.0..1.0).contains(&fraction) {
+            return Err(ParamError::new(
+                "slow_fraction",
+                fraction,
+                "must be in [0, 1) (the slow part's share of the activation)",
+            ));
+        }
+        self.slow = Some(SlowComponent {
+            fraction,
+            tau_s: positive("tau_slow_s", tau_slow_s)?,
+        });
+        Ok(self)
     }
 
     /// Documentation of every parameter, for `myolab models` (defaults: the starting values
@@ -72,16 +128,20 @@ impl StimulusActivation {
             ParamInfo { name: "tau_s", unit: "s", default: 0.0173, meaning: "time constant both ways (low_pass, Blümel et al. 2012 eq. 4 with scaling 1)", source: src },
             ParamInfo { name: "pulse_width_s", unit: "s", default: 0.01, meaning: "active-state duration per stimulus (the gain is 1: a fused train reaches a = 1)", source: src },
             ParamInfo { name: "emd_s", unit: "s", default: 0.002, meaning: "electromechanical delay: every stimulus acts this much later", source: src },
+            ParamInfo { name: "slow_fraction", unit: "1", default: 0.0, meaning: "share of an optional slow component (0: none; given with tau_slow_s)", source: "two fibre types, the slow relaxation Blümel et al. 2012 name in their discussion; myolab's form (docs/characterize.md)" },
+            ParamInfo { name: "tau_slow_s", unit: "s", default: 0.2, meaning: "time constant of the slow component, both ways", source: "as slow_fraction" },
         ]
     }
 
     /// Every name any kind takes (to tell activation parameters from model parameters).
-    pub const ALL_NAMES: [&'static str; 5] = [
+    pub const ALL_NAMES: [&'static str; 7] = [
         "tau_act_s",
         "tau_deact_s",
         "tau_s",
         "pulse_width_s",
         "emd_s",
+        "slow_fraction",
+        "tau_slow_s",
     ];
 
     /// A checked activation: time constants and width > 0, delay ≥ 0.
@@ -106,6 +166,7 @@ impl StimulusActivation {
             dynamics,
             emd_s: non_negative("emd_s", emd_s)?,
             pulse_width_s: positive("pulse_width_s", pulse_width_s)?,
+            slow: None,
         })
     }
 
@@ -117,12 +178,21 @@ impl StimulusActivation {
             ("tau_act_s", StimulusDynamics::FirstOrder { tau_act_s, .. }) => Some(tau_act_s),
             ("tau_deact_s", StimulusDynamics::FirstOrder { tau_deact_s, .. }) => Some(tau_deact_s),
             ("tau_s", StimulusDynamics::LowPass { tau_s }) => Some(tau_s),
+            ("slow_fraction", _) => self.slow.map(|s| s.fraction),
+            ("tau_slow_s", _) => self.slow.map(|s| s.tau_s),
             _ => None,
         }
     }
 
     /// A copy with `name` set to `value`, checked; `None` if this kind has no such name.
     pub fn with(&self, name: &str, value: f64) -> Option<Result<Self, ParamError>> {
+        if let (Some(slow), "slow_fraction" | "tau_slow_s") = (self.slow, name) {
+            let (f, tau) = match name {
+                "slow_fraction" => (value, slow.tau_s),
+                _ => (slow.fraction, value),
+            };
+            return Some(self.with_slow(f, tau));
+        }
         let mut d = self.dynamics;
         let (mut emd, mut width) = (self.emd_s, self.pulse_width_s);
         match (name, &mut d) {
@@ -135,7 +205,10 @@ impl StimulusActivation {
             ("tau_s", StimulusDynamics::LowPass { tau_s }) => *tau_s = value,
             _ => return None,
         }
-        Some(Self::new(d, emd, width))
+        Some(Self::new(d, emd, width).map(|mut a| {
+            a.slow = self.slow;
+            a
+        }))
     }
 
     /// The activation for stimuli at `stimuli_s` (s, on the activation's clock, ≥ 0), from
@@ -173,12 +246,20 @@ impl StimulusActivation {
             first.0 = first.0.max(0.0);
         }
         let u = Excitation::steps(&steps)?;
-        Ok(match self.dynamics {
+        let fast = match self.dynamics {
             StimulusDynamics::FirstOrder {
                 tau_act_s,
                 tau_deact_s,
             } => FirstOrder::new(tau_act_s, tau_deact_s, 1.0)?.respond(&u, 0.0),
             StimulusDynamics::LowPass { tau_s } => LowPass::new(tau_s, 1.0)?.respond(&u, 0.0),
+        };
+        Ok(match self.slow {
+            None => fast,
+            Some(s) => ActivationSignal::mix(
+                fast,
+                LowPass::new(s.tau_s, 1.0)?.respond(&u, 0.0),
+                s.fraction,
+            ),
         })
     }
 }
@@ -197,6 +278,75 @@ mod tests {
             w,
         )
         .unwrap()
+    }
+
+    #[test]
+    fn a_slow_component_adds_its_own_closed_form_twitch() {
+        let (ta, td, emd, w, f, ts) = (0.004, 0.03, 0.002, 0.003, 0.3, 0.15);
+        let one = first(ta, td, emd, w);
+        let two = one.with_slow(f, ts).unwrap();
+        let (a1, a2) = (one.signal(&[0.01]).unwrap(), two.signal(&[0.01]).unwrap());
+        let on = 0.01 + emd;
+        // a first-order response to the one pulse [on, on + w): rise with τ_up, fall with τ_down
+        let pulse = |t: f64, up: f64, down: f64| {
+            if t < on {
+                0.0
+            } else if t < on + w {
+                1.0 - (-(t - on) / up).exp()
+            } else {
+                (1.0 - (-w / up).exp()) * (-(t - on - w) / down).exp()
+            }
+        };
+        for &t in &[0.0, on + 0.001, on + w, on + w + 0.01, 0.1, 0.4] {
+            let want = (1.0 - f) * pulse(t, ta, td) + f * pulse(t, ts, ts);
+            assert!(
+                (a2.value(t) - want).abs() < 1e-9,
+                "t {t}: {} vs {want}",
+                a2.value(t)
+            );
+        }
+        // the slow part outlasts the fast one: at 0.2 s the fast twitch is gone
+        assert!(a1.value(0.2) < 1e-2 && a2.value(0.2) > 0.5 * f * pulse(0.2, ts, ts));
+        // its extremes are exact: the peak is a segment edge, not a sample
+        let dense = (0..=40_000)
+            .map(|k| a2.value(k as f64 * 1e-5))
+            .fold(0.0, f64::max);
+        let peak = a2.max_until(0.4);
+        assert!(peak >= dense && peak - dense < 1e-6, "{peak} vs {dense}");
+        assert_eq!(a2.min_until(0.4), 0.0);
+        // a fused train still saturates at 1
+        let train: Vec<f64> = (0..1000).map(|k| k as f64 * 0.002).collect();
+        let fused = two.signal(&train).unwrap();
+        assert!(
+            (fused.value(1.99) - 1.0).abs() < 1e-5,
+            "{}",
+            fused.value(1.99)
+        );
+        // fraction 0 is the one-component activation, bit for bit
+        let none = one.with_slow(0.0, ts).unwrap().signal(&[0.01]).unwrap();
+        for k in 0..100 {
+            let t = k as f64 * 0.003;
+            assert_eq!(none.value(t), a1.value(t));
+        }
+    }
+
+    #[test]
+    fn the_slow_component_is_checked_and_addressed_by_name() {
+        let one = first(0.004, 0.03, 0.002, 0.003);
+        assert!(one.with_slow(1.0, 0.1).is_err());
+        assert!(one.with_slow(-0.1, 0.1).is_err());
+        assert!(one.with_slow(0.2, 0.0).is_err());
+        // without one, its names are not this activation's
+        assert!(one.get("slow_fraction").is_none() && one.with("tau_slow_s", 0.1).is_none());
+        let two = one.with_slow(0.2, 0.1).unwrap();
+        assert_eq!(two.names().len(), 6);
+        assert_eq!(two.get("tau_slow_s"), Some(0.1));
+        let moved = two.with("slow_fraction", 0.4).unwrap().unwrap();
+        assert_eq!(moved.slow().unwrap().fraction, 0.4);
+        // changing another parameter keeps the slow component
+        let wider = two.with("pulse_width_s", 0.005).unwrap().unwrap();
+        assert_eq!(wider.slow(), two.slow());
+        assert!(two.with("slow_fraction", 1.5).unwrap().is_err());
     }
 
     #[test]
