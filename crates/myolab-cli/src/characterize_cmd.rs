@@ -138,7 +138,11 @@ fn print_characterization(c: &Characterization, json: bool) {
     }
     println!("estimates (joint fit):");
     for e in &c.report.estimates {
-        println!("  {:<22} {:>12.6} ± {:.6}", e.name, e.value, e.std_error);
+        println!(
+            "  {:<22} {:>24}",
+            e.name,
+            crate::validate_cmd::value_with_se(e.value, e.std_error)
+        );
     }
     println!("assumed (not determined by these recordings):");
     for a in &c.assumed {

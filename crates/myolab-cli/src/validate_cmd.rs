@@ -53,8 +53,10 @@ fn print_report(r: &FitReport) {
     );
     for e in &r.estimates {
         println!(
-            "  {:<24} {:>12.6} ± {:<10.4} (from {})",
-            e.name, e.value, e.std_error, e.initial
+            "  {:<24} {:>24} (from {})",
+            e.name,
+            value_with_se(e.value, e.std_error),
+            e.initial
         );
     }
     if r.estimates.len() > 1 {
@@ -397,4 +399,29 @@ fn summary_md(v: &Validation, plan: &Plan, notes: &[String]) -> String {
         .expect("string write");
     }
     s
+}
+
+/// `value ± SE` with the standard error to two significant digits and the value to the same
+/// decimal place (`0.0119985 ± 0.0000062`, `19.9974 ± 0.0015`); six decimals when the error
+/// is not a positive number.
+pub(crate) fn value_with_se(value: f64, se: f64) -> String {
+    if !(se > 0.0 && se.is_finite()) {
+        return format!("{value:.6} ± {se}");
+    }
+    let decimals = (1 - se.log10().floor() as i32).clamp(0, 15) as usize;
+    format!("{value:.decimals$} ± {se:.decimals$}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::value_with_se;
+
+    #[test]
+    fn standard_errors_keep_two_significant_digits() {
+        assert_eq!(value_with_se(19.997449, 0.0014747), "19.9974 ± 0.0015");
+        assert_eq!(value_with_se(0.011998469, 6.227e-6), "0.0119985 ± 0.0000062");
+        assert_eq!(value_with_se(66.17, 0.11), "66.17 ± 0.11");
+        assert_eq!(value_with_se(1234.6, 56.0), "1235 ± 56");
+        assert_eq!(value_with_se(5.0, f64::NAN), "5.000000 ± NaN");
+    }
 }
