@@ -419,7 +419,10 @@ mod tests {
     #[test]
     fn standard_errors_keep_two_significant_digits() {
         assert_eq!(value_with_se(19.997449, 0.0014747), "19.9974 ± 0.0015");
-        assert_eq!(value_with_se(0.011998469, 6.227e-6), "0.0119985 ± 0.0000062");
+        assert_eq!(
+            value_with_se(0.011998469, 6.227e-6),
+            "0.0119985 ± 0.0000062"
+        );
         assert_eq!(value_with_se(66.17, 0.11), "66.17 ± 0.11");
         assert_eq!(value_with_se(1234.6, 56.0), "1235 ± 56");
         assert_eq!(value_with_se(5.0, f64::NAN), "5.000000 ± NaN");

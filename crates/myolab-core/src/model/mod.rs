@@ -10,8 +10,11 @@
 //!   `model::four_element`, `model::presets`;
 //! - [`opensim`] and [`mujoco`]: the peers' muscles, reimplemented to match their references
 //!   (OpenSim 4.6's Thelen, Millard and De Groote muscles; MuJoCo's muscle functions);
-//! - [`huxley`]: the cross-bridge muscle that is the Perreault study's virtual truth.
+//! - [`huxley`]: the cross-bridge muscle that is the Perreault study's virtual truth;
+//! - [`history`]: Hill models with an element that remembers (force enhancement after
+//!   stretch: the titin element of [`history::titin`]).
 
+pub mod history;
 pub mod huxley;
 pub mod mujoco;
 pub mod opensim;

@@ -286,8 +286,24 @@ impl TwoElement {
 
     /// Fibre velocity (mm/s) at which the CE carries the normalised tendon force `f_t`.
     fn fibre_velocity(&self, act: f64, l_ce: f64, f_t: f64) -> f64 {
-        let r = (f_t - self.parallel(l_ce).value).max(0.0) / self.capacity(act, l_ce);
+        self.fibre_velocity_with(act, l_ce, f_t, 0.0)
+    }
+
+    /// As [`Self::fibre_velocity`], with a further element in parallel with the CE carrying
+    /// the normalised force `extra` along the tendon (a history element's).
+    pub(crate) fn fibre_velocity_with(&self, act: f64, l_ce: f64, f_t: f64, extra: f64) -> f64 {
+        let r = (f_t - self.parallel(l_ce).value - extra).max(0.0) / self.capacity(act, l_ce);
         self.fv.velocity_at(r).value * self.params.l_opt_mm
+    }
+
+    /// The normalised tendon force at fibre length `l_ce` (mm) under `drive`.
+    pub(crate) fn tendon_force_normalised(&self, drive: Drive, l_ce: f64) -> f64 {
+        self.normalised_tendon_force(drive, l_ce)
+    }
+
+    /// `cos α` of the (constant) pennation angle.
+    pub(crate) fn cos_alpha(&self) -> f64 {
+        self.cos_alpha
     }
 
     /// Normalised tendon force and its derivative with respect to `l_ce`.
