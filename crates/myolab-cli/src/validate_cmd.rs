@@ -121,6 +121,7 @@ pub fn fit_cmd(
                 let (pred, act) = fitted_curve(
                     &plan,
                     &fitted.model,
+                    fitted.history.as_ref(),
                     fitted.length_offset_mm,
                     fitted.activation.as_ref(),
                     d,

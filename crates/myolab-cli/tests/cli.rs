@@ -138,6 +138,7 @@ fn models_lists_the_seed_and_peer_models_with_sources() {
         kinds,
         [
             "two_element",
+            "two_element_titin",
             "four_element",
             "four_element_massless",
             "stimulus_activation",
@@ -147,7 +148,7 @@ fn models_lists_the_seed_and_peer_models_with_sources() {
         ]
     );
     // OpenSim's defaults, as its Python package reports them (Thelen's τ_deact is 0.05 s)
-    let thelen = &v.as_array().unwrap()[4]["parameters"];
+    let thelen = &v.as_array().unwrap()[5]["parameters"];
     let tau = thelen
         .as_array()
         .unwrap()

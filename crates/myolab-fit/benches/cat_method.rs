@@ -66,6 +66,7 @@ fn herzog_problem() -> HillFit {
         base,
         length_offset_mm: 65.0,
         stimulus_activation: None,
+        history: None,
         free: vec![
             free("f_max_n", Bound::Positive, 25.0),
             free("fl_omega", Bound::Interval(0.3, 3.0), 1.26),

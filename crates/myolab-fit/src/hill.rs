@@ -23,7 +23,8 @@ use crate::{levenberg_marquardt, Bound, Fit, FitError, Options, Residuals};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::boundary::Boundary;
 use myolab_core::integrate::Rk4;
-use myolab_core::model::{TwoElement, TwoElementParams};
+use myolab_core::model::history::{HillTitin, TitinParams};
+use myolab_core::model::{MuscleModel, TwoElement, TwoElementParams};
 use myolab_core::signal::LengthProgram;
 use myolab_core::simulate::{simulate, Protocol};
 
@@ -87,6 +88,10 @@ pub struct HillFit {
     /// The activation of windows driven by [`TraceActivation::Stimuli`]; its parameters
     /// ([`StimulusActivation::names`]) can be free.
     pub stimulus_activation: Option<StimulusActivation>,
+    /// The titin element ([`HillTitin`]) that trace windows simulate with the Hill model,
+    /// when the model has one; its parameters ([`TitinParams::NAMES`]) can be free. Steady
+    /// windows need none: at a steady length nothing is bound-stretched.
+    pub history: Option<TitinParams>,
     pub free: Vec<FreeParameter>,
     pub steady: Vec<SteadyWindow>,
     pub trace: Vec<TraceWindow>,
@@ -98,6 +103,7 @@ pub struct HillFitted {
     pub params: TwoElementParams,
     pub length_offset_mm: f64,
     pub stimulus_activation: Option<StimulusActivation>,
+    pub history: Option<TitinParams>,
     pub fit: Fit,
     /// RMS residual (N) per window, in the order steady windows then trace windows.
     pub window_rmse_n: Vec<(String, f64)>,
@@ -115,11 +121,14 @@ impl HillFit {
         let mut params = self.base;
         let mut offset = self.length_offset_mm;
         let mut act = self.stimulus_activation;
+        let mut history = self.history;
         for (f, &v) in self.free.iter().zip(p) {
             if f.name == LENGTH_OFFSET {
                 offset = v;
             } else if let Some(a) = act.as_ref().and_then(|a| a.with(&f.name, v)) {
                 act = Some(a.map_err(|e| e.to_string())?);
+            } else if let Some(x) = history.as_mut().and_then(|h| h.field_mut(&f.name)) {
+                *x = v;
             } else {
                 *params
                     .field_mut(&f.name)
@@ -127,10 +136,14 @@ impl HillFit {
             }
         }
         let model = TwoElement::new(params).map_err(|e| e.to_string())?;
+        if let Some(h) = &history {
+            h.check().map_err(|e| e.to_string())?;
+        }
         Ok(Applied {
             model,
             offset_mm: offset,
             activation: act,
+            history,
         })
     }
 
@@ -149,7 +162,7 @@ impl HillFit {
             }
         }
         for w in &self.trace {
-            let f = simulate_trace(m, offset, a.activation.as_ref(), w)?;
+            let f = simulate_trace_with(m, offset, a.activation.as_ref(), a.history.as_ref(), w)?;
             for (fm, fd) in f.iter().zip(&w.forces_n) {
                 out(w.weight * (fm - fd));
             }
@@ -186,6 +199,7 @@ impl HillFit {
             params: *applied.model.params(),
             length_offset_mm: applied.offset_mm,
             stimulus_activation: applied.activation,
+            history: applied.history,
             fit,
             window_rmse_n,
         })
@@ -214,6 +228,7 @@ pub struct Applied {
     pub model: TwoElement,
     pub offset_mm: f64,
     pub activation: Option<StimulusActivation>,
+    pub history: Option<TitinParams>,
 }
 
 /// The model's force at the window's sample times, integrated with RK4 under the recorded
@@ -223,6 +238,17 @@ pub fn simulate_trace(
     m: &TwoElement,
     offset: f64,
     stimulus_activation: Option<&StimulusActivation>,
+    w: &TraceWindow,
+) -> Result<Vec<f64>, String> {
+    simulate_trace_with(m, offset, stimulus_activation, None, w)
+}
+
+/// As [`simulate_trace`], with the titin element `history` beside the Hill model when given.
+pub fn simulate_trace_with(
+    m: &TwoElement,
+    offset: f64,
+    stimulus_activation: Option<&StimulusActivation>,
+    history: Option<&TitinParams>,
     w: &TraceWindow,
 ) -> Result<Vec<f64>, String> {
     let t0 = w.times_s[0];
@@ -251,8 +277,13 @@ pub fn simulate_trace(
         }
     };
     let lengths: Vec<f64> = w.lengths_mm.iter().map(|l| offset + l).collect();
-    let mut f = force_at_samples(m, &times, &lengths, &act, w.step_s)
-        .map_err(|e| format!("{}: {e}", w.name))?;
+    let mut f = match history {
+        None => force_at_samples(m, &times, &lengths, &act, w.step_s),
+        Some(h) => HillTitin::new(*m.params(), *h)
+            .map_err(|e| e.to_string())
+            .and_then(|ht| force_at_samples(&ht, &times, &lengths, &act, w.step_s)),
+    }
+    .map_err(|e| format!("{}: {e}", w.name))?;
     if w.rest_samples > 0 {
         let n = w.rest_samples.min(f.len());
         let f0 = f[..n].iter().sum::<f64>() / n as f64;
@@ -261,19 +292,39 @@ pub fn simulate_trace(
     Ok(f)
 }
 
+/// A model built on the two-element Hill model: the Hill model itself, or it with a history
+/// element ([`HillTitin`]). Fits and predictions check the activation against its capacity
+/// floor and simulate it.
+pub trait HillBased<const N: usize>: MuscleModel<N> {
+    fn hill(&self) -> &TwoElement;
+}
+
+impl HillBased<1> for TwoElement {
+    fn hill(&self) -> &TwoElement {
+        self
+    }
+}
+
+impl HillBased<2> for HillTitin {
+    fn hill(&self) -> &TwoElement {
+        HillTitin::hill(self)
+    }
+}
+
 /// The model's force (N) at sample times `times_s` (starting at 0) under the muscle-tendon
 /// lengths `lengths_mm` (linearly interpolated between samples) and activation `act` (on
 /// the same clock), integrated by RK4 at `step_s` from the equilibrium at the first sample,
 /// and interpolated linearly from the integrator's grid to the sample times.
-pub fn force_at_samples(
-    m: &TwoElement,
+pub fn force_at_samples<const N: usize, M: HillBased<N>>(
+    m: &M,
     times_s: &[f64],
     lengths_mm: &[f64],
     act: &ActivationSignal,
     step_s: f64,
 ) -> Result<Vec<f64>, String> {
     let duration = *times_s.last().ok_or("no samples")?;
-    m.check_activation_floor(act.min_until(duration))
+    m.hill()
+        .check_activation_floor(act.min_until(duration))
         .map_err(|e| e.to_string())?;
     let prog =
         LengthProgram::sampled(times_s.to_vec(), lengths_mm.to_vec()).map_err(|e| e.to_string())?;

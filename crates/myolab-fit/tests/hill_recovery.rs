@@ -158,6 +158,7 @@ fn force_length_from_isometric_plateaus() {
             base,
             length_offset_mm: 65.0,
             stimulus_activation: None,
+            history: None,
             free: vec![
                 free("f_max_n", Bound::Positive, 25.0),
                 free("fl_omega", Bound::Interval(0.3, 3.0), 1.26),
@@ -185,6 +186,7 @@ fn passive_force_length_from_a_slow_stretch() {
             base: p,
             length_offset_mm: OFFSET,
             stimulus_activation: None,
+            history: None,
             free: vec![
                 free("pe_scale", Bound::Positive, 0.1),
                 free("pe_shape", Bound::Positive, 4.0),
@@ -216,6 +218,7 @@ fn series_elasticity_from_quick_releases() {
             base,
             length_offset_mm: OFFSET,
             stimulus_activation: None,
+            history: None,
             free: vec![free(
                 "tendon_strain_at_fmax",
                 Bound::Interval(0.005, 0.2),
@@ -253,6 +256,7 @@ fn force_velocity_from_ramp_contractions() {
             base,
             length_offset_mm: OFFSET,
             stimulus_activation: None,
+            history: None,
             free: vec![
                 free("v_max_lopt_per_s", Bound::Positive, 5.0),
                 free("fv_curvature", Bound::Positive, 0.3),

@@ -94,6 +94,18 @@ pub fn models() -> Vec<ModelDoc> {
             parameters: TwoElement::parameter_info().into_iter().map(Into::into).collect(),
         },
         ModelDoc {
+            kind: "two_element_titin",
+            summary: "two_element with a titin element that binds while active: after an active stretch it carries k·s (s: the stretch taken while bound), releasing with τ_r once the muscle relaxes (residual and passive force enhancement); forces in N",
+            source: "reduced sticky-spring titin after Rode, Siebert & Blickhan 2009 (J Theor Biol 259:350); myolab's form, docs/models.md §10",
+            state: "fibre_length_mm, titin_bound_stretch_mm",
+            presets: vec!["cat_soleus".into()],
+            parameters: TwoElement::parameter_info()
+                .into_iter()
+                .chain(myolab_core::model::history::TitinParams::parameter_info())
+                .map(Into::into)
+                .collect(),
+        },
+        ModelDoc {
             kind: "four_element",
             summary: "CE ∥ PE ∥ asymmetric damper, in series with a quadratic SE; D-line mass (stiff under the default [model] mass_reading = \"physical\"; \"normalized_force\" is the reading the paper's 1 ms improved Euler can run, docs/models.md §5.2); forces in mN",
             source: "Blümel et al. 2012, eqs. 5-14 and Fig. 1",

@@ -613,6 +613,7 @@ fn fit_stage(
         base: *params,
         length_offset_mm: offset,
         stimulus_activation: Some(*activation),
+        history: None,
         free: free
             .iter()
             .map(|(n, b)| FreeParameter {

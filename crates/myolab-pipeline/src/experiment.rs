@@ -46,6 +46,8 @@ fn default_rate() -> f64 {
 #[serde(rename_all = "snake_case")]
 pub enum ModelKind {
     TwoElement,
+    /// The two-element model with the titin element of `model::history::titin`.
+    TwoElementTitin,
     FourElement,
     FourElementMassless,
 }
@@ -55,6 +57,7 @@ impl ModelKind {
     pub fn name(self) -> &'static str {
         match self {
             ModelKind::TwoElement => "two_element",
+            ModelKind::TwoElementTitin => "two_element_titin",
             ModelKind::FourElement => "four_element",
             ModelKind::FourElementMassless => "four_element_massless",
         }
@@ -272,11 +275,49 @@ fn cfg(table: &'static str) -> impl Fn(ParamError) -> ConfigError {
 #[derive(Debug, Clone)]
 pub enum BuiltModel {
     Two(TwoElement),
+    TwoTitin(Box<myolab_core::model::history::HillTitin>),
     Four(FourElement),
     FourMassless(myolab_core::model::FourElementMassless),
 }
 
 impl ModelCfg {
+    /// The parameters of a `two_element_titin` model: the two-element ones (preset
+    /// `cat_soleus`, overridden) and the titin element's (defaults, overridden), from one
+    /// `[model.parameters]` table.
+    pub fn hill_titin_params(
+        &self,
+    ) -> Result<(TwoElementParams, myolab_core::model::history::TitinParams), ConfigError> {
+        use myolab_core::model::history::TitinParams;
+        let base = match self.preset.as_deref() {
+            None | Some("cat_soleus") => presets::cat_soleus(),
+            Some(other) => {
+                return Err(ConfigError::new(
+                    "model",
+                    "preset",
+                    format!(
+                        "unknown preset `{other}` for {} (known: cat_soleus)",
+                        self.kind.name()
+                    ),
+                ))
+            }
+        };
+        let (mut hill, mut titin) = (toml::Table::new(), toml::Table::new());
+        for (k, v) in self.parameters.iter().flatten() {
+            if TitinParams::NAMES.contains(&k.as_str()) {
+                titin.insert(k.clone(), v.clone());
+            } else {
+                hill.insert(k.clone(), v.clone());
+            }
+        }
+        let hill: TwoElementParams = overlay(base, Some(&hill)).map_err(|mut e| {
+            e.message
+                .push_str(&format!(", {}", TitinParams::NAMES.join(", ")));
+            e
+        })?;
+        let titin: TitinParams = overlay(TitinParams::default(), Some(&titin))?;
+        Ok((hill, titin))
+    }
+
     pub fn build(&self) -> Result<BuiltModel, ConfigError> {
         if self.curves.is_some() && self.kind != ModelKind::TwoElement {
             return Err(ConfigError::new(
@@ -326,6 +367,12 @@ impl ModelCfg {
                         format!("unknown curves `{other}` (known: exact, tabulated)"),
                     )),
                 }
+            }
+            ModelKind::TwoElementTitin => {
+                let (hill, titin) = self.hill_titin_params()?;
+                let m = myolab_core::model::history::HillTitin::new(hill, titin)
+                    .map_err(|e| ConfigError::param("model.parameters", e))?;
+                Ok(BuiltModel::TwoTitin(Box::new(m)))
             }
             ModelKind::FourElement | ModelKind::FourElementMassless => {
                 let base = match self.preset.as_deref() {

@@ -382,6 +382,10 @@ pub fn load_muscle(path: &Path) -> Result<Muscle> {
         path: path.to_path_buf(),
         problem,
     };
+    if f.model.titin.is_some() {
+        // refused, not ignored: predicting without the element would be another model
+        return Err(bad("a two_element_titin model: `predict` takes two_element muscles (validate a plan with `--model` instead)".into()));
+    }
     let activation = f
         .activation
         .ok_or_else(|| {
@@ -408,6 +412,7 @@ pub fn muscle_toml(
         model: FittedModel {
             kind: "two_element".into(),
             parameters: *m.model.params(),
+            titin: None,
         },
         length_offset_mm: m.length_offset_mm,
         activation: Some(ActivationFile::from(&m.activation)),

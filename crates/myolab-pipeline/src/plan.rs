@@ -14,6 +14,7 @@
 use crate::error::{ConfigError, Error, Result};
 use crate::experiment::{BuiltModel, ModelCfg};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
+use myolab_core::model::history::{HillTitin, TitinParams};
 use myolab_core::model::two_element::Inversion;
 use myolab_core::model::{TwoElement, TwoElementParams};
 use myolab_core::signal::smooth::savitzky_golay;
@@ -264,8 +265,9 @@ pub struct TrialData {
     pub stimuli_s: Vec<f64>,
 }
 
-/// The plan's model, which must be the two-element model.
-pub fn two_element(cfg: &ModelCfg) -> Result<TwoElement> {
+/// The plan's model: the two-element model, alone (`kind = "two_element"`) or with the titin
+/// element (`kind = "two_element_titin"`), whose parameters are returned beside it.
+pub fn hill_model(cfg: &ModelCfg) -> Result<(TwoElement, Option<TitinParams>)> {
     if cfg.curves.is_some() {
         // refused rather than ignored: the fit rebuilds the model from its parameters
         return Err(ConfigError {
@@ -278,15 +280,21 @@ pub fn two_element(cfg: &ModelCfg) -> Result<TwoElement> {
         .into());
     }
     match cfg.build()? {
-        BuiltModel::Two(m) => Ok(m),
+        BuiltModel::Two(m) => Ok((m, None)),
+        BuiltModel::TwoTitin(m) => Ok((m.hill().clone(), Some(*m.titin()))),
         _ => Err(ConfigError {
             table: "model".into(),
             key: "kind".into(),
-            message: "fit and validate plans take the two_element model (the cat-soleus method)"
-                .into(),
+            message: "fit and validate plans take the two_element model (the cat-soleus method) or two_element_titin".into(),
         }
         .into()),
     }
+}
+
+/// The plan's model, which must be the two-element model (with or without the titin
+/// element; this is its Hill part).
+pub fn two_element(cfg: &ModelCfg) -> Result<TwoElement> {
+    Ok(hill_model(cfg)?.0)
 }
 
 impl Plan {
@@ -473,6 +481,7 @@ impl Plan {
         data: &BTreeMap<String, TrialData>,
     ) -> Result<HillFit> {
         let stimulus_activation = self.stimulus_activation()?;
+        let history = hill_model(&self.model)?.1;
         let mut free: Vec<FreeParameter> = Vec::new();
         for (i, p) in fit.parameters.iter().enumerate() {
             let table = format!("fit.parameter.{i}");
@@ -490,7 +499,10 @@ impl Plan {
                     format!("parameter `{}` is listed twice in [fit]", p.name),
                 ));
             }
-            let of_activation = stimulus_activation.as_ref().and_then(|a| a.get(&p.name));
+            let of_activation = stimulus_activation
+                .as_ref()
+                .and_then(|a| a.get(&p.name))
+                .or_else(|| history.as_ref().and_then(|h| h.get(&p.name)));
             if !HillFit::knows(&p.name) && of_activation.is_none() {
                 let activation_names = match &stimulus_activation {
                     Some(a) => format!(", and of the {} activation: {}", self.activation_kind(), a.names().join(", ")),
@@ -672,6 +684,7 @@ impl Plan {
             base,
             length_offset_mm: self.recordings.length_offset_mm,
             stimulus_activation,
+            history,
             free,
             steady,
             trace,
@@ -785,6 +798,7 @@ pub fn invert(
 /// activation `act`, integrated by RK4 from the equilibrium at the first sample.
 pub fn predict(
     m: &TwoElement,
+    history: Option<&TitinParams>,
     offset: f64,
     d: &TrialData,
     act: &ActivationSignal,
@@ -794,8 +808,13 @@ pub fn predict(
     let times: Vec<f64> = d.time_s.iter().map(|t| t - t0).collect();
     let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
     let shifted = shift_activation(act, t0, &times);
-    force_at_samples(m, &times, &lengths, &shifted, step_s)
-        .map_err(|e| Error::trial(&d.name, format!("prediction: {e}")))
+    match history {
+        None => force_at_samples(m, &times, &lengths, &shifted, step_s),
+        Some(h) => HillTitin::new(*m.params(), *h)
+            .map_err(|e| e.to_string())
+            .and_then(|ht| force_at_samples(&ht, &times, &lengths, &shifted, step_s)),
+    }
+    .map_err(|e| Error::trial(&d.name, format!("prediction: {e}")))
 }
 
 /// The activation on the trial's own clock (which starts at 0 in the simulation): sampled

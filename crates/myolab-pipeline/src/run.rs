@@ -14,7 +14,7 @@ use std::path::Path;
 /// see BENCHMARKS.md), SDIRK2 at the paper's 1 ms for the stiff mass-damper model.
 pub fn default_integrator(kind: ModelKind) -> IntegratorCfg {
     match kind {
-        ModelKind::TwoElement | ModelKind::FourElementMassless => {
+        ModelKind::TwoElement | ModelKind::TwoElementTitin | ModelKind::FourElementMassless => {
             IntegratorCfg::Rk4 { step_s: 1e-4 }
         }
         ModelKind::FourElement => IntegratorCfg::Sdirk2 {
@@ -113,7 +113,12 @@ fn check_domain(
     inputs: &crate::experiment::Inputs,
 ) -> Result<()> {
     use crate::experiment::ActivationCfg;
-    if let BuiltModel::Two(m) = model {
+    let hill = match model {
+        BuiltModel::Two(m) => Some(m),
+        BuiltModel::TwoTitin(m) => Some(m.hill()),
+        _ => None,
+    };
+    if let Some(m) = hill {
         let (lo, hi) = (
             inputs.activation.min_until(exp.duration_s),
             inputs.activation.max_until(exp.duration_s),
@@ -139,6 +144,7 @@ fn check_domain(
     if let myolab_core::boundary::Boundary::Isotonic(lever) = &inputs.boundary {
         let (f_max, unit) = match model {
             BuiltModel::Two(m) => (m.params().f_max_n, "N"),
+            BuiltModel::TwoTitin(m) => (m.hill().params().f_max_n, "N"),
             BuiltModel::Four(m) => (m.params().f_max_mn, "mN"),
             BuiltModel::FourMassless(m) => (m.0.params().f_max_mn, "mN"),
         };
@@ -177,7 +183,7 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
         }
     }
     let model = exp.model.build()?;
-    let newton = matches!(model, BuiltModel::Two(_));
+    let newton = matches!(model, BuiltModel::Two(_) | BuiltModel::TwoTitin(_));
     let inputs = exp.inputs(dir, newton)?;
     check_domain(exp, &model, &inputs)?;
     let proto = Protocol {
@@ -189,6 +195,7 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
     };
     let sim = match &model {
         BuiltModel::Two(m) => integrate_with(m, &icfg, &proto)?,
+        BuiltModel::TwoTitin(m) => integrate_with(m.as_ref(), &icfg, &proto)?,
         BuiltModel::Four(m) => integrate_with(m, &icfg, &proto)?,
         BuiltModel::FourMassless(m) => integrate_with(m, &icfg, &proto)?,
     };

@@ -6,6 +6,7 @@ use crate::error::{ConfigError, Error, Result};
 use crate::plan::{self, ActivationSource, Inverted, Plan, TrialData, WindowActivation};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::metrics;
+use myolab_core::model::history::TitinParams;
 use myolab_core::model::{TwoElement, TwoElementParams};
 use myolab_fit::hill::{HillFit, HillFitted};
 use myolab_fit::Options;
@@ -193,6 +194,9 @@ pub struct FittedFile {
 pub struct FittedModel {
     pub kind: String,
     pub parameters: TwoElementParams,
+    /// The titin element's parameters (`kind = "two_element_titin"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub titin: Option<TitinParams>,
 }
 
 /// A fitted model: the two-element model, the length offset (mm), the stimulus-driven
@@ -202,6 +206,8 @@ pub struct Fitted {
     pub model: TwoElement,
     pub length_offset_mm: f64,
     pub activation: Option<StimulusActivation>,
+    /// The titin element beside the Hill model, when the plan's model has one.
+    pub history: Option<TitinParams>,
     pub report: FitReport,
 }
 
@@ -216,7 +222,7 @@ pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitte
         .fit
         .as_ref()
         .ok_or(Error::Plan("the plan has no [fit] table"))?;
-    let base = plan::two_element(&plan.model)?;
+    let (base, _) = plan::hill_model(&plan.model)?;
     let problem = plan.hill_fit(fit_cfg, *base.params(), data)?;
     let mut opts = Options::default();
     if let Some(n) = fit_cfg.max_iterations {
@@ -229,12 +235,14 @@ pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitte
         params,
         length_offset_mm,
         stimulus_activation,
+        history,
         ..
     } = fitted;
     Ok(Fitted {
         model: TwoElement::new(params)?,
         length_offset_mm,
         activation: stimulus_activation,
+        history,
         report,
     })
 }
@@ -300,8 +308,14 @@ impl Fitted {
 pub fn fitted_toml(fitted: &Fitted, plan_path: &Path) -> String {
     let file = FittedFile {
         model: FittedModel {
-            kind: "two_element".into(),
+            kind: if fitted.history.is_some() {
+                "two_element_titin"
+            } else {
+                "two_element"
+            }
+            .into(),
             parameters: *fitted.model.params(),
+            titin: fitted.history,
         },
         length_offset_mm: fitted.length_offset_mm,
         activation: fitted
@@ -385,22 +399,46 @@ pub fn report_table(r: &FitReport) -> toml::Table {
 /// Read a file written by `myolab fit` (or `myolab characterize`): the file and its model.
 pub fn load_model_file(path: &Path) -> Result<(FittedFile, TwoElement)> {
     let (f, _): (FittedFile, _) = crate::text::load_toml(path)?;
-    if f.model.kind != "two_element" {
-        return Err(Error::Fitted {
-            path: path.to_path_buf(),
-            problem: format!("model kind `{}`: expected two_element", f.model.kind),
-        });
-    }
-    let m = TwoElement::new(f.model.parameters).map_err(|e| Error::Fitted {
+    let bad = |problem: String| Error::Fitted {
         path: path.to_path_buf(),
-        problem: format!("[model.parameters] {e}"),
-    })?;
+        problem,
+    };
+    match (f.model.kind.as_str(), &f.model.titin) {
+        ("two_element", None) => {}
+        ("two_element_titin", Some(t)) => t.check().map_err(|e| bad(format!("[model.titin] {e}")))?,
+        ("two_element", Some(_)) => {
+            return Err(bad(
+                "model kind `two_element` with a [model.titin] table: the titin element belongs to two_element_titin".into(),
+            ))
+        }
+        ("two_element_titin", None) => {
+            return Err(bad("model kind `two_element_titin` without its [model.titin] table".into()))
+        }
+        (other, _) => {
+            return Err(bad(format!(
+                "model kind `{other}`: expected two_element or two_element_titin"
+            )))
+        }
+    }
+    let m =
+        TwoElement::new(f.model.parameters).map_err(|e| bad(format!("[model.parameters] {e}")))?;
     Ok((f, m))
 }
 
-/// Read a file written by `myolab fit`: the model, the length offset (mm), and the
-/// stimulus-driven activation when the file has an `[activation]` table.
-pub fn load_fitted(path: &Path) -> Result<(TwoElement, f64, Option<StimulusActivation>)> {
+/// A model file written by `myolab fit`, loaded.
+#[derive(Debug, Clone)]
+pub struct LoadedModel {
+    pub model: TwoElement,
+    pub length_offset_mm: f64,
+    /// Its `[activation]` table (stimulus-driven activation), if any.
+    pub activation: Option<StimulusActivation>,
+    /// Its titin element (`two_element_titin`), if any.
+    pub history: Option<TitinParams>,
+}
+
+/// Read a file written by `myolab fit`: the model, the length offset (mm), the
+/// stimulus-driven activation and the titin element when the file has them.
+pub fn load_fitted(path: &Path) -> Result<LoadedModel> {
     let (f, m) = load_model_file(path)?;
     let activation = f
         .activation
@@ -410,7 +448,12 @@ pub fn load_fitted(path: &Path) -> Result<(TwoElement, f64, Option<StimulusActiv
             path: path.to_path_buf(),
             problem: format!("[activation] {e}"),
         })?;
-    Ok((m, f.length_offset_mm, activation))
+    Ok(LoadedModel {
+        model: m,
+        length_offset_mm: f.length_offset_mm,
+        activation,
+        history: f.model.titin,
+    })
 }
 
 /// The fitted model's force through a whole fit trial, driven by the activation the fit used:
@@ -421,6 +464,7 @@ pub fn load_fitted(path: &Path) -> Result<(TwoElement, f64, Option<StimulusActiv
 pub fn fitted_curve(
     plan: &Plan,
     m: &TwoElement,
+    history: Option<&TitinParams>,
     offset: f64,
     stimulus_activation: Option<&StimulusActivation>,
     d: &TrialData,
@@ -432,7 +476,7 @@ pub fn fitted_curve(
     });
     if let (true, Some(sa)) = (driven, stimulus_activation) {
         let act = sa.signal(&d.stimuli_s)?;
-        let pred = plan::predict(m, offset, d, &act, plan.recordings.step_s)?;
+        let pred = plan::predict(m, history, offset, d, &act, plan.recordings.step_s)?;
         return Ok((pred, d.time_s.iter().map(|&t| act.value(t)).collect()));
     }
     let mut windows: Vec<(f64, f64, f64)> = plan
@@ -472,7 +516,7 @@ pub fn fitted_curve(
         values.push(current);
     }
     let act = ActivationSignal::prescribed(times, values)?;
-    let pred = plan::predict(m, offset, d, &act, plan.recordings.step_s)?;
+    let pred = plan::predict(m, history, offset, d, &act, plan.recordings.step_s)?;
     Ok((pred, d.time_s.iter().map(|&t| act.value(t)).collect()))
 }
 
@@ -571,10 +615,17 @@ pub fn validate(
     if plan.predictions.is_empty() {
         return Err(Error::Plan("the plan has no [[predict]] tables"));
     }
-    let (m, offset, stimulus_activation, fitted, model_desc) = match source {
+    let (m, offset, stimulus_activation, history, fitted, model_desc) = match source {
         ModelSource::File(mf) => {
-            let (m, offset, sa) = load_fitted(mf)?;
-            (m, offset, sa, None, mf.display().to_string())
+            let l = load_fitted(mf)?;
+            (
+                l.model,
+                l.length_offset_mm,
+                l.activation,
+                l.history,
+                None,
+                mf.display().to_string(),
+            )
         }
         ModelSource::Plan if plan.fit.is_some() => {
             let f = fit_plan(plan, data)?;
@@ -583,17 +634,22 @@ pub fn validate(
                 f.model.clone(),
                 f.length_offset_mm,
                 f.activation,
+                f.history,
                 Some(f),
                 "fitted by the plan's [fit]".to_string(),
             )
         }
-        ModelSource::Plan => (
-            plan::two_element(&plan.model)?,
-            plan.recordings.length_offset_mm,
-            plan.stimulus_activation()?,
-            None,
-            "the plan's [model]".to_string(),
-        ),
+        ModelSource::Plan => {
+            let (m, history) = plan::hill_model(&plan.model)?;
+            (
+                m,
+                plan.recordings.length_offset_mm,
+                plan.stimulus_activation()?,
+                history,
+                None,
+                "the plan's [model]".to_string(),
+            )
+        }
     };
     let mut inverted: BTreeMap<String, Inverted> = BTreeMap::new();
     let mut scores = Vec::new();
@@ -665,7 +721,14 @@ pub fn validate(
                 )
             }
         };
-        let pred = plan::predict(&m, offset, d, &act, plan.recordings.step_s)?;
+        let pred = plan::predict(
+            &m,
+            history.as_ref(),
+            offset,
+            d,
+            &act,
+            plan.recordings.step_s,
+        )?;
         let (lo, hi) = (
             p.start_s.unwrap_or(f64::NEG_INFINITY),
             p.end_s.unwrap_or(f64::INFINITY),
@@ -731,6 +794,7 @@ mod tests {
             model: TwoElement::new(myolab_core::model::presets::cat_soleus()).unwrap(),
             length_offset_mm: 64.0,
             activation: None,
+            history: None,
             report: FitReport {
                 estimates: vec![Estimate {
                     name: myolab_fit::hill::LENGTH_OFFSET.into(),
@@ -753,8 +817,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("f.toml");
         std::fs::write(&p, &text).unwrap();
-        let (m2, off, act) = load_fitted(&p).unwrap();
-        assert!(act.is_none());
+        let l = load_fitted(&p).unwrap();
+        let (m2, off) = (l.model, l.length_offset_mm);
+        assert!(l.activation.is_none() && l.history.is_none());
         assert_eq!(m2.params(), fitted.model.params());
         assert_eq!(off, 64.0);
         let table: toml::Table = toml::from_str(&text).unwrap();

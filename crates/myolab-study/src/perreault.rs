@@ -536,6 +536,7 @@ pub fn estimate(trials: &[Trial], rec: &[Recorded]) -> Result<Estimated, String>
             base: p,
             length_offset_mm: 0.0,
             stimulus_activation: None,
+            history: None,
             free,
             steady,
             trace,
