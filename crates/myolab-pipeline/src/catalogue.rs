@@ -96,7 +96,7 @@ pub fn models() -> Vec<ModelDoc> {
         ModelDoc {
             kind: "two_element_titin",
             summary: "two_element with a titin element that binds while active: after an active stretch it carries k·s (s: the stretch taken while bound), releasing with τ_r once the muscle relaxes (residual and passive force enhancement); forces in N",
-            source: "reduced sticky-spring titin after Rode, Siebert & Blickhan 2009 (J Theor Biol 259:350); myolab's form, docs/models.md §10",
+            source: "reduced sticky-spring titin after Rode, Siebert & Blickhan 2009 (J Theor Biol 259:350); myolab's form, docs/models.md §11",
             state: "fibre_length_mm, titin_bound_stretch_mm",
             presets: vec!["cat_soleus".into()],
             parameters: TwoElement::parameter_info()
