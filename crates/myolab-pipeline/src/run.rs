@@ -222,7 +222,7 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
     }
     let summary = Summary {
         name: exp.name.clone().unwrap_or_else(|| "experiment".into()),
-        model: format!("{:?}", exp.model.kind).to_lowercase(),
+        model: exp.model.kind.name().to_string(),
         integrator: format!("{icfg:?}"),
         duration_s: exp.duration_s,
         samples: sim.trace.len(),
