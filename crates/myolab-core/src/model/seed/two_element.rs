@@ -292,8 +292,28 @@ impl TwoElement {
     /// As [`Self::fibre_velocity`], with a further element in parallel with the CE carrying
     /// the normalised force `extra` along the tendon (a history element's).
     pub(crate) fn fibre_velocity_with(&self, act: f64, l_ce: f64, f_t: f64, extra: f64) -> f64 {
-        let r = (f_t - self.parallel(l_ce).value - extra).max(0.0) / self.capacity(act, l_ce);
+        self.fibre_velocity_scaled(act, l_ce, f_t, extra, 1.0)
+    }
+
+    /// As [`Self::fibre_velocity_with`], with the CE's capacity multiplied by `scale` (> 0; a
+    /// history-dependent enhancement or depression of the active force).
+    pub(crate) fn fibre_velocity_scaled(
+        &self,
+        act: f64,
+        l_ce: f64,
+        f_t: f64,
+        extra: f64,
+        scale: f64,
+    ) -> f64 {
+        let r =
+            (f_t - self.parallel(l_ce).value - extra).max(0.0) / (self.capacity(act, l_ce) * scale);
         self.fv.velocity_at(r).value * self.params.l_opt_mm
+    }
+
+    /// The CE's force along the tendon, normalised, when the tendon carries `f_t`: what the
+    /// parallel element does not carry.
+    pub(crate) fn ce_force_normalised(&self, l_ce: f64, f_t: f64) -> f64 {
+        (f_t - self.parallel(l_ce).value).max(0.0)
     }
 
     /// The normalised tendon force at fibre length `l_ce` (mm) under `drive`.
