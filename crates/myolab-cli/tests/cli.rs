@@ -139,6 +139,7 @@ fn models_lists_the_seed_and_peer_models_with_sources() {
         [
             "two_element",
             "two_element_titin",
+            "two_element_enhanced",
             "four_element",
             "four_element_massless",
             "stimulus_activation",
@@ -148,7 +149,7 @@ fn models_lists_the_seed_and_peer_models_with_sources() {
         ]
     );
     // OpenSim's defaults, as its Python package reports them (Thelen's τ_deact is 0.05 s)
-    let thelen = &v.as_array().unwrap()[5]["parameters"];
+    let thelen = &v.as_array().unwrap()[6]["parameters"];
     let tau = thelen
         .as_array()
         .unwrap()

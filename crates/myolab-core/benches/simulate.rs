@@ -7,7 +7,7 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use myolab_core::boundary::Boundary;
 use myolab_core::integrate::{Decay, Integrator, Rk4, Sdirk2};
-use myolab_core::model::history::{HillTitin, TitinParams};
+use myolab_core::model::history::{EnhancementParams, HillEnhanced, HillTitin, TitinParams};
 use myolab_core::model::presets::STICK_INSECT_SET_LENGTH_MM;
 use myolab_core::simulate::simulate;
 
@@ -44,11 +44,15 @@ fn benches(c: &mut Criterion) {
     g.bench_function("cat_two_element_sdirk2_1ms_perturbation", |b| {
         b.iter(|| simulate(&cat, &mut Sdirk2::new(1e-3, 1e-10).unwrap(), &proto(&pert)).unwrap())
     });
-    // issue 14: the titin model beside the Hill model, the same perturbation and solver
+    // issue 14: the history models beside the Hill model, the same perturbation and solver
     // (goal: within 10× cat_two_element_rk4_0.1ms_perturbation)
     let titin = HillTitin::new(*cat.params(), TitinParams::default()).unwrap();
     g.bench_function("cat_two_element_titin_rk4_0.1ms_perturbation", |b| {
         b.iter(|| simulate(&titin, &mut Rk4::new(1e-4).unwrap(), &proto(&pert)).unwrap())
+    });
+    let enhanced = HillEnhanced::new(*cat.params(), EnhancementParams::default()).unwrap();
+    g.bench_function("cat_two_element_enhanced_rk4_0.1ms_perturbation", |b| {
+        b.iter(|| simulate(&enhanced, &mut Rk4::new(1e-4).unwrap(), &proto(&pert)).unwrap())
     });
 
     let insect = scenarios::insect();

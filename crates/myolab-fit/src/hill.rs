@@ -23,7 +23,7 @@ use crate::{levenberg_marquardt, Bound, Fit, FitError, Options, Residuals};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::boundary::Boundary;
 use myolab_core::integrate::Rk4;
-use myolab_core::model::history::{HillTitin, TitinParams};
+use myolab_core::model::history::{HillEnhanced, HillTitin, History};
 use myolab_core::model::{MuscleModel, TwoElement, TwoElementParams};
 use myolab_core::signal::LengthProgram;
 use myolab_core::simulate::{simulate, Protocol};
@@ -88,10 +88,11 @@ pub struct HillFit {
     /// The activation of windows driven by [`TraceActivation::Stimuli`]; its parameters
     /// ([`StimulusActivation::names`]) can be free.
     pub stimulus_activation: Option<StimulusActivation>,
-    /// The titin element ([`HillTitin`]) that trace windows simulate with the Hill model,
-    /// when the model has one; its parameters ([`TitinParams::NAMES`]) can be free. Steady
-    /// windows need none: at a steady length nothing is bound-stretched.
-    pub history: Option<TitinParams>,
+    /// The history element ([`History`]: titin, or the phenomenological terms) that trace
+    /// windows simulate with the Hill model, when the model has one; its parameters
+    /// ([`History::names`]) can be free. Steady windows need none: at a steady length with a
+    /// constant activation nothing has been stretched or shortened.
+    pub history: Option<History>,
     pub free: Vec<FreeParameter>,
     pub steady: Vec<SteadyWindow>,
     pub trace: Vec<TraceWindow>,
@@ -103,7 +104,7 @@ pub struct HillFitted {
     pub params: TwoElementParams,
     pub length_offset_mm: f64,
     pub stimulus_activation: Option<StimulusActivation>,
-    pub history: Option<TitinParams>,
+    pub history: Option<History>,
     pub fit: Fit,
     /// RMS residual (N) per window, in the order steady windows then trace windows.
     pub window_rmse_n: Vec<(String, f64)>,
@@ -228,7 +229,7 @@ pub struct Applied {
     pub model: TwoElement,
     pub offset_mm: f64,
     pub activation: Option<StimulusActivation>,
-    pub history: Option<TitinParams>,
+    pub history: Option<History>,
 }
 
 /// The model's force at the window's sample times, integrated with RK4 under the recorded
@@ -243,12 +244,12 @@ pub fn simulate_trace(
     simulate_trace_with(m, offset, stimulus_activation, None, w)
 }
 
-/// As [`simulate_trace`], with the titin element `history` beside the Hill model when given.
+/// As [`simulate_trace`], with the history element `history` beside the Hill model when given.
 pub fn simulate_trace_with(
     m: &TwoElement,
     offset: f64,
     stimulus_activation: Option<&StimulusActivation>,
-    history: Option<&TitinParams>,
+    history: Option<&History>,
     w: &TraceWindow,
 ) -> Result<Vec<f64>, String> {
     let t0 = w.times_s[0];
@@ -277,13 +278,8 @@ pub fn simulate_trace_with(
         }
     };
     let lengths: Vec<f64> = w.lengths_mm.iter().map(|l| offset + l).collect();
-    let mut f = match history {
-        None => force_at_samples(m, &times, &lengths, &act, w.step_s),
-        Some(h) => HillTitin::new(*m.params(), *h)
-            .map_err(|e| e.to_string())
-            .and_then(|ht| force_at_samples(&ht, &times, &lengths, &act, w.step_s)),
-    }
-    .map_err(|e| format!("{}: {e}", w.name))?;
+    let mut f = force_with_history(m, history, &times, &lengths, &act, w.step_s)
+        .map_err(|e| format!("{}: {e}", w.name))?;
     if w.rest_samples > 0 {
         let n = w.rest_samples.min(f.len());
         let f0 = f[..n].iter().sum::<f64>() / n as f64;
@@ -308,6 +304,33 @@ impl HillBased<1> for TwoElement {
 impl HillBased<2> for HillTitin {
     fn hill(&self) -> &TwoElement {
         HillTitin::hill(self)
+    }
+}
+
+impl HillBased<3> for HillEnhanced {
+    fn hill(&self) -> &TwoElement {
+        HillEnhanced::hill(self)
+    }
+}
+
+/// [`force_at_samples`] of the Hill model `m`, with the history element `history` beside it
+/// when given: the one place that turns a [`History`] into its model.
+pub fn force_with_history(
+    m: &TwoElement,
+    history: Option<&History>,
+    times_s: &[f64],
+    lengths_mm: &[f64],
+    act: &ActivationSignal,
+    step_s: f64,
+) -> Result<Vec<f64>, String> {
+    match history {
+        None => force_at_samples(m, times_s, lengths_mm, act, step_s),
+        Some(History::Titin(h)) => HillTitin::new(*m.params(), *h)
+            .map_err(|e| e.to_string())
+            .and_then(|x| force_at_samples(&x, times_s, lengths_mm, act, step_s)),
+        Some(History::Enhancement(h)) => HillEnhanced::new(*m.params(), *h)
+            .map_err(|e| e.to_string())
+            .and_then(|x| force_at_samples(&x, times_s, lengths_mm, act, step_s)),
     }
 }
 

@@ -106,6 +106,18 @@ pub fn models() -> Vec<ModelDoc> {
                 .collect(),
         },
         ModelDoc {
+            kind: "two_element_enhanced",
+            summary: "two_element with phenomenological history terms: the active force scaled by 1 + c_fe·e/l_opt − c_fd·w (e: stretch while active; w: work of active shortening), fading with τ_h once relaxed (force enhancement after stretch, depression after shortening; no passive enhancement); forces in N",
+            source: "after McGowan, Neptune & Herzog 2013 (J Biomech 46:151) and McGowan et al. 2010; myolab's form, docs/models.md §12",
+            state: "fibre_length_mm, active_stretch_mm, active_shortening_work",
+            presets: vec!["cat_soleus".into()],
+            parameters: TwoElement::parameter_info()
+                .into_iter()
+                .chain(myolab_core::model::history::EnhancementParams::parameter_info())
+                .map(Into::into)
+                .collect(),
+        },
+        ModelDoc {
             kind: "four_element",
             summary: "CE ∥ PE ∥ asymmetric damper, in series with a quadratic SE; D-line mass (stiff under the default [model] mass_reading = \"physical\"; \"normalized_force\" is the reading the paper's 1 ms improved Euler can run, docs/models.md §5.2); forces in mN",
             source: "Blümel et al. 2012, eqs. 5-14 and Fig. 1",

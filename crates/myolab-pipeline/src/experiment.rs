@@ -48,6 +48,8 @@ pub enum ModelKind {
     TwoElement,
     /// The two-element model with the titin element of `model::history::titin`.
     TwoElementTitin,
+    /// The two-element model with the phenomenological terms of `model::history::enhancement`.
+    TwoElementEnhanced,
     FourElement,
     FourElementMassless,
 }
@@ -58,6 +60,7 @@ impl ModelKind {
         match self {
             ModelKind::TwoElement => "two_element",
             ModelKind::TwoElementTitin => "two_element_titin",
+            ModelKind::TwoElementEnhanced => "two_element_enhanced",
             ModelKind::FourElement => "four_element",
             ModelKind::FourElementMassless => "four_element_massless",
         }
@@ -276,18 +279,29 @@ fn cfg(table: &'static str) -> impl Fn(ParamError) -> ConfigError {
 pub enum BuiltModel {
     Two(TwoElement),
     TwoTitin(Box<myolab_core::model::history::HillTitin>),
+    TwoEnhanced(Box<myolab_core::model::history::HillEnhanced>),
     Four(FourElement),
     FourMassless(myolab_core::model::FourElementMassless),
 }
 
 impl ModelCfg {
-    /// The parameters of a `two_element_titin` model: the two-element ones (preset
-    /// `cat_soleus`, overridden) and the titin element's (defaults, overridden), from one
-    /// `[model.parameters]` table.
-    pub fn hill_titin_params(
+    /// The parameters of a history model (`two_element_titin`, `two_element_enhanced`): the
+    /// two-element ones (preset `cat_soleus`, overridden) and the history element's (its
+    /// defaults, overridden), from one `[model.parameters]` table. `None` for other kinds.
+    pub fn hill_history_params(
         &self,
-    ) -> Result<(TwoElementParams, myolab_core::model::history::TitinParams), ConfigError> {
-        use myolab_core::model::history::TitinParams;
+    ) -> Result<Option<(TwoElementParams, myolab_core::model::history::History)>, ConfigError> {
+        use myolab_core::model::history::{EnhancementParams, History, TitinParams};
+        let (names, default): (&[&str], History) = match self.kind {
+            ModelKind::TwoElementTitin => {
+                (&TitinParams::NAMES, History::Titin(TitinParams::default()))
+            }
+            ModelKind::TwoElementEnhanced => (
+                &EnhancementParams::NAMES,
+                History::Enhancement(EnhancementParams::default()),
+            ),
+            _ => return Ok(None),
+        };
         let base = match self.preset.as_deref() {
             None | Some("cat_soleus") => presets::cat_soleus(),
             Some(other) => {
@@ -301,21 +315,23 @@ impl ModelCfg {
                 ))
             }
         };
-        let (mut hill, mut titin) = (toml::Table::new(), toml::Table::new());
+        let (mut hill, mut own) = (toml::Table::new(), toml::Table::new());
         for (k, v) in self.parameters.iter().flatten() {
-            if TitinParams::NAMES.contains(&k.as_str()) {
-                titin.insert(k.clone(), v.clone());
+            if names.contains(&k.as_str()) {
+                own.insert(k.clone(), v.clone());
             } else {
                 hill.insert(k.clone(), v.clone());
             }
         }
         let hill: TwoElementParams = overlay(base, Some(&hill)).map_err(|mut e| {
-            e.message
-                .push_str(&format!(", {}", TitinParams::NAMES.join(", ")));
+            e.message.push_str(&format!(", {}", names.join(", ")));
             e
         })?;
-        let titin: TitinParams = overlay(TitinParams::default(), Some(&titin))?;
-        Ok((hill, titin))
+        let history = match default {
+            History::Titin(d) => History::Titin(overlay(d, Some(&own))?),
+            History::Enhancement(d) => History::Enhancement(overlay(d, Some(&own))?),
+        };
+        Ok(Some((hill, history)))
     }
 
     pub fn build(&self) -> Result<BuiltModel, ConfigError> {
@@ -368,11 +384,18 @@ impl ModelCfg {
                     )),
                 }
             }
-            ModelKind::TwoElementTitin => {
-                let (hill, titin) = self.hill_titin_params()?;
-                let m = myolab_core::model::history::HillTitin::new(hill, titin)
-                    .map_err(|e| ConfigError::param("model.parameters", e))?;
-                Ok(BuiltModel::TwoTitin(Box::new(m)))
+            ModelKind::TwoElementTitin | ModelKind::TwoElementEnhanced => {
+                use myolab_core::model::history::{HillEnhanced, HillTitin, History};
+                let (hill, history) = self.hill_history_params()?.expect("a history kind");
+                let bad = |e| ConfigError::param("model.parameters", e);
+                Ok(match history {
+                    History::Titin(t) => {
+                        BuiltModel::TwoTitin(Box::new(HillTitin::new(hill, t).map_err(bad)?))
+                    }
+                    History::Enhancement(h) => {
+                        BuiltModel::TwoEnhanced(Box::new(HillEnhanced::new(hill, h).map_err(bad)?))
+                    }
+                })
             }
             ModelKind::FourElement | ModelKind::FourElementMassless => {
                 let base = match self.preset.as_deref() {

@@ -382,9 +382,12 @@ pub fn load_muscle(path: &Path) -> Result<Muscle> {
         path: path.to_path_buf(),
         problem,
     };
-    if f.model.titin.is_some() {
+    if f.model.kind != "two_element" {
         // refused, not ignored: predicting without the element would be another model
-        return Err(bad("a two_element_titin model: `predict` takes two_element muscles (validate a plan with `--model` instead)".into()));
+        return Err(bad(format!(
+            "a {} model: `predict` takes two_element muscles (validate a plan with `--model` instead)",
+            f.model.kind
+        )));
     }
     let activation = f
         .activation
@@ -409,11 +412,7 @@ pub fn muscle_toml(
     characterize: Option<toml::Value>,
 ) -> String {
     let file = FittedFile {
-        model: FittedModel {
-            kind: "two_element".into(),
-            parameters: *m.model.params(),
-            titin: None,
-        },
+        model: FittedModel::new(*m.model.params(), None),
         length_offset_mm: m.length_offset_mm,
         activation: Some(ActivationFile::from(&m.activation)),
         fit,

@@ -14,13 +14,12 @@
 use crate::error::{ConfigError, Error, Result};
 use crate::experiment::{BuiltModel, ModelCfg};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
-use myolab_core::model::history::{HillTitin, TitinParams};
+use myolab_core::model::history::History;
 use myolab_core::model::two_element::Inversion;
 use myolab_core::model::{TwoElement, TwoElementParams};
 use myolab_core::signal::smooth::savitzky_golay;
 use myolab_fit::hill::{
-    force_at_samples, FreeParameter, HillFit, SteadyWindow, TraceActivation, TraceWindow,
-    LENGTH_OFFSET,
+    FreeParameter, HillFit, SteadyWindow, TraceActivation, TraceWindow, LENGTH_OFFSET,
 };
 use myolab_fit::Bound;
 use myolab_io::csv_source::ColumnMap;
@@ -265,9 +264,9 @@ pub struct TrialData {
     pub stimuli_s: Vec<f64>,
 }
 
-/// The plan's model: the two-element model, alone (`kind = "two_element"`) or with the titin
-/// element (`kind = "two_element_titin"`), whose parameters are returned beside it.
-pub fn hill_model(cfg: &ModelCfg) -> Result<(TwoElement, Option<TitinParams>)> {
+/// The plan's model: the two-element model, alone (`kind = "two_element"`) or with a history
+/// element (`two_element_titin`, `two_element_enhanced`), returned beside it.
+pub fn hill_model(cfg: &ModelCfg) -> Result<(TwoElement, Option<History>)> {
     if cfg.curves.is_some() {
         // refused rather than ignored: the fit rebuilds the model from its parameters
         return Err(ConfigError {
@@ -281,11 +280,14 @@ pub fn hill_model(cfg: &ModelCfg) -> Result<(TwoElement, Option<TitinParams>)> {
     }
     match cfg.build()? {
         BuiltModel::Two(m) => Ok((m, None)),
-        BuiltModel::TwoTitin(m) => Ok((m.hill().clone(), Some(*m.titin()))),
+        BuiltModel::TwoTitin(m) => Ok((m.hill().clone(), Some(History::Titin(*m.titin())))),
+        BuiltModel::TwoEnhanced(m) => {
+            Ok((m.hill().clone(), Some(History::Enhancement(*m.params()))))
+        }
         _ => Err(ConfigError {
             table: "model".into(),
             key: "kind".into(),
-            message: "fit and validate plans take the two_element model (the cat-soleus method) or two_element_titin".into(),
+            message: "fit and validate plans take the two_element model (the cat-soleus method), two_element_titin or two_element_enhanced".into(),
         }
         .into()),
     }
@@ -798,7 +800,7 @@ pub fn invert(
 /// activation `act`, integrated by RK4 from the equilibrium at the first sample.
 pub fn predict(
     m: &TwoElement,
-    history: Option<&TitinParams>,
+    history: Option<&History>,
     offset: f64,
     d: &TrialData,
     act: &ActivationSignal,
@@ -808,13 +810,8 @@ pub fn predict(
     let times: Vec<f64> = d.time_s.iter().map(|t| t - t0).collect();
     let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
     let shifted = shift_activation(act, t0, &times);
-    match history {
-        None => force_at_samples(m, &times, &lengths, &shifted, step_s),
-        Some(h) => HillTitin::new(*m.params(), *h)
-            .map_err(|e| e.to_string())
-            .and_then(|ht| force_at_samples(&ht, &times, &lengths, &shifted, step_s)),
-    }
-    .map_err(|e| Error::trial(&d.name, format!("prediction: {e}")))
+    myolab_fit::hill::force_with_history(m, history, &times, &lengths, &shifted, step_s)
+        .map_err(|e| Error::trial(&d.name, format!("prediction: {e}")))
 }
 
 /// The activation on the trial's own clock (which starts at 0 in the simulation): sampled

@@ -14,9 +14,10 @@ use std::path::Path;
 /// see BENCHMARKS.md), SDIRK2 at the paper's 1 ms for the stiff mass-damper model.
 pub fn default_integrator(kind: ModelKind) -> IntegratorCfg {
     match kind {
-        ModelKind::TwoElement | ModelKind::TwoElementTitin | ModelKind::FourElementMassless => {
-            IntegratorCfg::Rk4 { step_s: 1e-4 }
-        }
+        ModelKind::TwoElement
+        | ModelKind::TwoElementTitin
+        | ModelKind::TwoElementEnhanced
+        | ModelKind::FourElementMassless => IntegratorCfg::Rk4 { step_s: 1e-4 },
         ModelKind::FourElement => IntegratorCfg::Sdirk2 {
             step_s: 1e-3,
             newton_tol: 1e-10,
@@ -116,6 +117,7 @@ fn check_domain(
     let hill = match model {
         BuiltModel::Two(m) => Some(m),
         BuiltModel::TwoTitin(m) => Some(m.hill()),
+        BuiltModel::TwoEnhanced(m) => Some(m.hill()),
         _ => None,
     };
     if let Some(m) = hill {
@@ -145,6 +147,7 @@ fn check_domain(
         let (f_max, unit) = match model {
             BuiltModel::Two(m) => (m.params().f_max_n, "N"),
             BuiltModel::TwoTitin(m) => (m.hill().params().f_max_n, "N"),
+            BuiltModel::TwoEnhanced(m) => (m.hill().params().f_max_n, "N"),
             BuiltModel::Four(m) => (m.params().f_max_mn, "mN"),
             BuiltModel::FourMassless(m) => (m.0.params().f_max_mn, "mN"),
         };
@@ -183,7 +186,10 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
         }
     }
     let model = exp.model.build()?;
-    let newton = matches!(model, BuiltModel::Two(_) | BuiltModel::TwoTitin(_));
+    let newton = matches!(
+        model,
+        BuiltModel::Two(_) | BuiltModel::TwoTitin(_) | BuiltModel::TwoEnhanced(_)
+    );
     let inputs = exp.inputs(dir, newton)?;
     check_domain(exp, &model, &inputs)?;
     let proto = Protocol {
@@ -196,6 +202,7 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
     let sim = match &model {
         BuiltModel::Two(m) => integrate_with(m, &icfg, &proto)?,
         BuiltModel::TwoTitin(m) => integrate_with(m.as_ref(), &icfg, &proto)?,
+        BuiltModel::TwoEnhanced(m) => integrate_with(m.as_ref(), &icfg, &proto)?,
         BuiltModel::Four(m) => integrate_with(m, &icfg, &proto)?,
         BuiltModel::FourMassless(m) => integrate_with(m, &icfg, &proto)?,
     };

@@ -6,7 +6,7 @@ use crate::error::{ConfigError, Error, Result};
 use crate::plan::{self, ActivationSource, Inverted, Plan, TrialData, WindowActivation};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::metrics;
-use myolab_core::model::history::TitinParams;
+use myolab_core::model::history::{EnhancementParams, History, TitinParams};
 use myolab_core::model::{TwoElement, TwoElementParams};
 use myolab_fit::hill::{HillFit, HillFitted};
 use myolab_fit::Options;
@@ -197,6 +197,52 @@ pub struct FittedModel {
     /// The titin element's parameters (`kind = "two_element_titin"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub titin: Option<TitinParams>,
+    /// The phenomenological history terms' parameters (`kind = "two_element_enhanced"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub enhancement: Option<EnhancementParams>,
+}
+
+impl FittedModel {
+    /// The two-element model's parameters with `history` beside them, as a file holds them.
+    pub fn new(parameters: TwoElementParams, history: Option<History>) -> Self {
+        let (titin, enhancement) = match history {
+            None => (None, None),
+            Some(History::Titin(t)) => (Some(t), None),
+            Some(History::Enhancement(e)) => (None, Some(e)),
+        };
+        Self {
+            kind: history.map_or("two_element", |h| h.kind()).into(),
+            parameters,
+            titin,
+            enhancement,
+        }
+    }
+
+    /// The history element the file's kind and tables give; refused when they disagree.
+    pub fn history(&self) -> std::result::Result<Option<History>, String> {
+        let h = match (self.kind.as_str(), self.titin, self.enhancement) {
+            ("two_element", None, None) => None,
+            ("two_element_titin", Some(t), None) => Some(History::Titin(t)),
+            ("two_element_enhanced", None, Some(e)) => Some(History::Enhancement(e)),
+            ("two_element" | "two_element_titin" | "two_element_enhanced", _, _) => {
+                return Err(format!(
+                    "model kind `{}` with [model.titin] {} and [model.enhancement] {}: two_element takes neither table, two_element_titin [model.titin], two_element_enhanced [model.enhancement]",
+                    self.kind,
+                    if self.titin.is_some() { "given" } else { "absent" },
+                    if self.enhancement.is_some() { "given" } else { "absent" }
+                ))
+            }
+            (other, _, _) => {
+                return Err(format!(
+                    "model kind `{other}`: expected two_element, two_element_titin or two_element_enhanced"
+                ))
+            }
+        };
+        if let Some(h) = &h {
+            h.check().map_err(|e| e.to_string())?;
+        }
+        Ok(h)
+    }
 }
 
 /// A fitted model: the two-element model, the length offset (mm), the stimulus-driven
@@ -206,8 +252,8 @@ pub struct Fitted {
     pub model: TwoElement,
     pub length_offset_mm: f64,
     pub activation: Option<StimulusActivation>,
-    /// The titin element beside the Hill model, when the plan's model has one.
-    pub history: Option<TitinParams>,
+    /// The history element beside the Hill model, when the plan's model has one.
+    pub history: Option<History>,
     pub report: FitReport,
 }
 
@@ -307,16 +353,7 @@ impl Fitted {
 /// `plan_path`): loadable by [`load_fitted`].
 pub fn fitted_toml(fitted: &Fitted, plan_path: &Path) -> String {
     let file = FittedFile {
-        model: FittedModel {
-            kind: if fitted.history.is_some() {
-                "two_element_titin"
-            } else {
-                "two_element"
-            }
-            .into(),
-            parameters: *fitted.model.params(),
-            titin: fitted.history,
-        },
+        model: FittedModel::new(*fitted.model.params(), fitted.history),
         length_offset_mm: fitted.length_offset_mm,
         activation: fitted
             .activation
@@ -403,23 +440,7 @@ pub fn load_model_file(path: &Path) -> Result<(FittedFile, TwoElement)> {
         path: path.to_path_buf(),
         problem,
     };
-    match (f.model.kind.as_str(), &f.model.titin) {
-        ("two_element", None) => {}
-        ("two_element_titin", Some(t)) => t.check().map_err(|e| bad(format!("[model.titin] {e}")))?,
-        ("two_element", Some(_)) => {
-            return Err(bad(
-                "model kind `two_element` with a [model.titin] table: the titin element belongs to two_element_titin".into(),
-            ))
-        }
-        ("two_element_titin", None) => {
-            return Err(bad("model kind `two_element_titin` without its [model.titin] table".into()))
-        }
-        (other, _) => {
-            return Err(bad(format!(
-                "model kind `{other}`: expected two_element or two_element_titin"
-            )))
-        }
-    }
+    f.model.history().map_err(bad)?;
     let m =
         TwoElement::new(f.model.parameters).map_err(|e| bad(format!("[model.parameters] {e}")))?;
     Ok((f, m))
@@ -432,8 +453,8 @@ pub struct LoadedModel {
     pub length_offset_mm: f64,
     /// Its `[activation]` table (stimulus-driven activation), if any.
     pub activation: Option<StimulusActivation>,
-    /// Its titin element (`two_element_titin`), if any.
-    pub history: Option<TitinParams>,
+    /// Its history element (`two_element_titin`, `two_element_enhanced`), if any.
+    pub history: Option<History>,
 }
 
 /// Read a file written by `myolab fit`: the model, the length offset (mm), the
@@ -452,7 +473,7 @@ pub fn load_fitted(path: &Path) -> Result<LoadedModel> {
         model: m,
         length_offset_mm: f.length_offset_mm,
         activation,
-        history: f.model.titin,
+        history: f.model.history().expect("checked by load_model_file"),
     })
 }
 
@@ -464,7 +485,7 @@ pub fn load_fitted(path: &Path) -> Result<LoadedModel> {
 pub fn fitted_curve(
     plan: &Plan,
     m: &TwoElement,
-    history: Option<&TitinParams>,
+    history: Option<&History>,
     offset: f64,
     stimulus_activation: Option<&StimulusActivation>,
     d: &TrialData,

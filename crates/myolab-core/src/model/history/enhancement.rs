@@ -5,15 +5,19 @@
 //! (2010; depression characterised by the work of shortening), written in myolab's own form:
 //!
 //! ```text
-//! state:  L_CE (mm), e (mm): stretch while active, w (1): work of active shortening / (F_max·l_opt)
+//! state:  L_CE (mm), e (mm): net stretch while active (≥ 0), w (1): work of active
+//!         shortening / (F_max·l_opt)
 //! β      = min(max(a, 0), 1)
 //! m      = max(1 + c_fe·e/l_opt − c_fd·w, m_min),   m_min = 0.1
 //! F_CE   = m · a·F_L(L_CE)·F_V(v_CE)·F_max            (the CE of the two-element model, scaled)
-//! de/dt  = β·max(v_CE, 0) − (1 − β)·e/τ_h
+//! de/dt  = β·v_CE − (1 − β)·e/τ_h                  while e > 0 or the right side is > 0; else 0
 //! dw/dt  = β·max(−v_CE, 0)·(F_CE/F_max)/l_opt − (1 − β)·w/τ_h
 //! ```
 //!
-//! The enhancement is a property of the active force only: it vanishes when the muscle
+//! `e` is the *net* stretch (shortening while active takes it back, down to 0), so the noise of
+//! a held length does not ratchet it up; the work `w` only grows while active, so lengths
+//! should be smoothed before they drive the model (plans smooth them). The enhancement is a
+//! property of the active force only: it vanishes when the muscle
 //! relaxes (this family has no passive force enhancement, which the titin family of
 //! [`super::titin`] has). Both memories fade with `τ_h` once the muscle is relaxed and stay
 //! while it is active. `c_fe = c_fd = 0` is the Hill model exactly. `m` is held at 0.1 or
@@ -32,7 +36,7 @@ pub const MIN_MULTIPLIER: f64 = 0.1;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnhancementParams {
-    /// Enhancement of the active force per `l_opt` of stretch while active (`c_fe`, ≥ 0).
+    /// Enhancement of the active force per `l_opt` of net stretch while active (`c_fe`, ≥ 0).
     pub fe_per_lopt: f64,
     /// Depression of the active force per unit of normalised shortening work (`c_fd`, ≥ 0).
     pub fd_per_work: f64,
@@ -154,11 +158,11 @@ impl MuscleModel<3> for HillEnhanced {
         let fade = (1.0 - beta) / self.h.history_decay_s;
         let lo = self.hill.params().l_opt_mm;
         let f_ce = self.hill.ce_force_normalised(y[0], f_t) / self.hill.cos_alpha();
-        [
-            v,
-            beta * v.max(0.0) - fade * y[1],
-            beta * (-v).max(0.0) * f_ce / lo - fade * y[2],
-        ]
+        let mut de = beta * v - fade * y[1];
+        if y[1] <= 0.0 && de < 0.0 {
+            de = 0.0;
+        }
+        [v, de, beta * (-v).max(0.0) * f_ce / lo - fade * y[2]]
     }
 
     fn output_force(&self, p: &Activation, drive: Drive, y: &[f64; 3]) -> f64 {
