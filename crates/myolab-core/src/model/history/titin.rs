@@ -340,6 +340,29 @@ mod tests {
     }
 
     #[test]
+    fn the_element_is_its_closed_form_and_its_slope_the_stiffness() {
+        let m = model(0.6);
+        // relaxed: ds/dt = −s/τ_r exactly, whatever the fibre does
+        let p0 = m.at_activation(0.0);
+        let drive = Drive::Length {
+            length_mm: L0 + 3.0,
+        };
+        let [l] = m.hill().equilibrium(&p0, L0 + 3.0).unwrap();
+        assert!((m.derivative(&p0, drive, &[l, 2.0])[1] - (-2.0 / 1.0)).abs() < 1e-12);
+        // the force, and its slope against a central difference
+        let h = 1e-6;
+        let slope = (m.titin_force(1.0 + h) - m.titin_force(1.0 - h)) / (2.0 * h);
+        assert!((slope - 0.6).abs() < 1e-8 && m.titin_force(-1.0) == 0.0);
+        // active: the fibre velocity slows by the bound force, as a central difference of the
+        // velocity in s shows (the element pulls with the tendon against the CE)
+        let p1 = m.at_activation(1.0);
+        let [l1] = m.hill().equilibrium(&p1, L0).unwrap();
+        let d = Drive::Length { length_mm: L0 };
+        let v = |s: f64| m.derivative(&p1, d, &[l1 - 0.2, s])[0];
+        assert!(v(0.5) < v(0.0), "{} {}", v(0.5), v(0.0));
+    }
+
+    #[test]
     fn shortening_takes_back_the_bound_stretch_but_never_compresses_it() {
         let m = model(0.6);
         let p = m.at_activation(1.0);
