@@ -513,11 +513,14 @@ impl Plan {
                     }
                     None => String::new(),
                 };
+                let history_names = history.as_ref().map_or(String::new(), |h| {
+                    format!(", and of {}: {}", h.kind(), h.names().join(", "))
+                });
                 return Err(ConfigError {
                     table,
                     key: "name".into(),
                     message: format!(
-                        "unknown parameter `{}`; fittable: {LENGTH_OFFSET}, {}{activation_names}",
+                        "unknown parameter `{}`; fittable: {LENGTH_OFFSET}, {}{activation_names}{history_names}",
                         p.name,
                         TwoElementParams::NAMES.join(", ")
                     ),
