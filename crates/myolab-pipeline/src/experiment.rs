@@ -285,6 +285,22 @@ pub enum BuiltModel {
 }
 
 impl ModelCfg {
+    /// The two-element preset the model starts from (`cat_soleus`, the only one), for every
+    /// kind built on the two-element model.
+    fn two_element_preset(&self) -> Result<TwoElementParams, ConfigError> {
+        match self.preset.as_deref() {
+            None | Some("cat_soleus") => Ok(presets::cat_soleus()),
+            Some(other) => Err(ConfigError::new(
+                "model",
+                "preset",
+                format!(
+                    "unknown preset `{other}` for {} (known: cat_soleus)",
+                    self.kind.name()
+                ),
+            )),
+        }
+    }
+
     /// The parameters of a history model (`two_element_titin`, `two_element_enhanced`): the
     /// two-element ones (preset `cat_soleus`, overridden) and the history element's (its
     /// defaults, overridden), from one `[model.parameters]` table. `None` for other kinds.
@@ -302,19 +318,7 @@ impl ModelCfg {
             ),
             _ => return Ok(None),
         };
-        let base = match self.preset.as_deref() {
-            None | Some("cat_soleus") => presets::cat_soleus(),
-            Some(other) => {
-                return Err(ConfigError::new(
-                    "model",
-                    "preset",
-                    format!(
-                        "unknown preset `{other}` for {} (known: cat_soleus)",
-                        self.kind.name()
-                    ),
-                ))
-            }
-        };
+        let base = self.two_element_preset()?;
         let (mut hill, mut own) = (toml::Table::new(), toml::Table::new());
         for (k, v) in self.parameters.iter().flatten() {
             if names.contains(&k.as_str()) {
@@ -361,16 +365,7 @@ impl ModelCfg {
         };
         match self.kind {
             ModelKind::TwoElement => {
-                let base = match self.preset.as_deref() {
-                    None | Some("cat_soleus") => presets::cat_soleus(),
-                    Some(other) => {
-                        return Err(ConfigError::new(
-                            "model",
-                            "preset",
-                            format!("unknown preset `{other}` for two_element (known: cat_soleus)"),
-                        ))
-                    }
-                };
+                let base = self.two_element_preset()?;
                 let p: TwoElementParams = overlay(base, self.parameters.as_ref())?;
                 let m =
                     TwoElement::new(p).map_err(|e| ConfigError::param("model.parameters", e))?;

@@ -293,12 +293,6 @@ pub fn hill_model(cfg: &ModelCfg) -> Result<(TwoElement, Option<History>)> {
     }
 }
 
-/// The plan's model, which must be the two-element model (with or without the titin
-/// element; this is its Hill part).
-pub fn two_element(cfg: &ModelCfg) -> Result<TwoElement> {
-    Ok(hill_model(cfg)?.0)
-}
-
 impl Plan {
     /// The stimulus-driven activation that the plan's windows and predictions name with
     /// `{ fit = KIND }`: the [activation] table, else [`default_stimulus_activation`] of that
