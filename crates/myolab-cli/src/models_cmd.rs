@@ -30,6 +30,6 @@ pub fn print(json: bool) -> Result<()> {
     }
     println!("activation dynamics: low_pass (tau_s | filter [+ filter_dt_s], scaling, eq3_reading = zero_order_hold | literal), first_order (tau_act_s, tau_deact_s, scaling), prescribed (path), constant (value)");
     println!("boundaries: isometric (length_mm), length_controlled (length: constant | ramp | sine | band_limited [replay_bandwidth_hz] | file), isotonic (set_length_mm, threshold_force_mn | threshold_force_n)");
-    println!("integrators: rk4 (step_s), heun (step_s), dormand_prince (rtol, atol, max_step_s), sdirk2 (step_s, newton_tol)");
+    println!("integrators: rk4 (step_s), heun (step_s), dormand_prince (rtol, atol, max_step_s), sdirk2 (step_s, newton_tol), rodas3 (rtol, atol, max_step_s)");
     Ok(())
 }

@@ -110,6 +110,15 @@ fn benches(c: &mut Criterion) {
             &act,
             &b,
         );
+        // the fastest SDIRK2 setting at the same accuracy, for the Rosenbrock method's gain
+        accurate(
+            &mut g,
+            "stick_insect_accurate_isotonic_sdirk2",
+            &scenarios::insect(),
+            scenarios::insect_accurate_sdirk2,
+            &act,
+            &b,
+        );
     }
     let massless = insect.clone().massless();
     g.bench_function("stick_insect_massless_rk4_1ms_isometric", |b| {

@@ -5,7 +5,7 @@
 #[path = "../benches/common/scenarios.rs"]
 mod scenarios;
 
-use myolab_core::integrate::{DormandPrince, Integrator, Sdirk2};
+use myolab_core::integrate::{DormandPrince, Integrator, Rodas3, Sdirk2};
 use myolab_core::model::MuscleModel;
 use myolab_core::simulate::simulate;
 use scenarios::*;
@@ -73,19 +73,64 @@ fn stick_insect_accurate_isotonic_is_within_0_01_mn_of_the_tight_reference() {
         "reference not converged"
     );
     let err = max_diff(&force(&m, &mut insect_accurate(), &act, &b), &reference);
-    println!("stick insect, accurate settings: {err:.3e} mN");
+    println!("stick insect, accurate settings (RODAS3): {err:.3e} mN");
     assert!(err <= 0.01, "{err} mN");
     let coarser = max_diff(
         &force(
             &m,
-            &mut Sdirk2::new(2.0 * INSECT_ACCURATE_STEP_S, 1e-10).unwrap(),
+            &mut Rodas3::new(2.0 * INSECT_ACCURATE_RTOL, 1e-8, 1e-3).unwrap(),
             &act,
             &b,
         ),
         &reference,
     );
-    println!("stick insect, twice the step: {coarser:.3e} mN");
+    println!("stick insect, RODAS3 at twice the tolerance: {coarser:.3e} mN");
     assert!(coarser > 0.01, "{coarser} mN");
+    // the fastest SDIRK2 setting (its benchmark is the comparison)
+    let sdirk = max_diff(
+        &force(&m, &mut insect_accurate_sdirk2(), &act, &b),
+        &reference,
+    );
+    println!("stick insect, SDIRK2: {sdirk:.3e} mN");
+    assert!(sdirk <= 0.01, "{sdirk} mN");
+    let coarser = max_diff(
+        &force(
+            &m,
+            &mut Sdirk2::new(2.0 * INSECT_SDIRK2_STEP_S, 1e-10).unwrap(),
+            &act,
+            &b,
+        ),
+        &reference,
+    );
+    println!("stick insect, SDIRK2 at twice the step: {coarser:.3e} mN");
+    assert!(coarser > 0.01, "{coarser} mN");
+}
+
+/// RODAS3 on the cat perturbation: its embedded error estimate misses the error where a
+/// stimulus pulse starts while the fibre lengthens. There the fibre velocity falls from 104
+/// to 60 mm/s within 50 µs (a stiff and strongly nonlinear layer: the Jacobian changes along
+/// it, so the step-start linearisation that both the solution and its embedded estimate
+/// share is wrong in the same way). At rtol 1e-4 it accepts 1 ms steps that are 0.57 N off
+/// (at 151 ms), rtol 1e-6 is still 0.048 N off, and only rtol 1e-8 (about 11,000 steps, 2.7×
+/// Dormand-Prince's right-hand sides) meets 0.01 N. So the cat benchmark keeps
+/// Dormand-Prince; this pins the finding.
+#[test]
+fn rodas3_misses_the_cat_accuracy_at_tolerances_that_would_pay() {
+    let (m, act, b) = (cat(), cat_activation(), cat_perturbation());
+    let reference = force(&m, &mut tight(), &act, &b);
+    let loose = max_diff(
+        &force(&m, &mut Rodas3::new(1e-4, 1e-8, 1e-3).unwrap(), &act, &b),
+        &reference,
+    );
+    println!("cat, RODAS3 rtol 1e-4: {loose:.3e} N");
+    assert!(loose > 0.1, "{loose} N");
+    // the method converges: fixed steps of 0.1 ms are within the accuracy
+    let fixed = max_diff(
+        &force(&m, &mut Rodas3::fixed(1e-4).unwrap(), &act, &b),
+        &reference,
+    );
+    println!("cat, RODAS3 fixed 0.1 ms: {fixed:.3e} N");
+    assert!(fixed <= 0.01, "{fixed} N");
 }
 
 #[test]

@@ -241,22 +241,38 @@ pub enum IntegratorCfg {
     Heun {
         step_s: f64,
     },
-    DormandPrince {
-        #[serde(default = "default_rtol")]
-        rtol: f64,
-        #[serde(default = "default_atol")]
-        atol: f64,
-        #[serde(default)]
-        max_step_s: Option<f64>,
-        /// Accepted steps before the run is stopped (default 1e7, docs/reliability.md).
-        #[serde(default)]
-        max_steps: Option<u64>,
-    },
+    DormandPrince(AdaptiveCfg),
     Sdirk2 {
         step_s: f64,
         #[serde(default = "default_newton_tol")]
         newton_tol: f64,
     },
+    /// The adaptive Rosenbrock method (`myolab_core::integrate::Rodas3`): L-stable, for
+    /// stiff models.
+    Rodas3(AdaptiveCfg),
+}
+
+/// The settings of an adaptive integrator (Dormand-Prince, RODAS3).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveCfg {
+    #[serde(default = "default_rtol")]
+    pub rtol: f64,
+    #[serde(default = "default_atol")]
+    pub atol: f64,
+    /// The largest step (default: the output interval).
+    #[serde(default)]
+    pub max_step_s: Option<f64>,
+    /// Accepted steps before the run is stopped (default 1e7, docs/reliability.md).
+    #[serde(default)]
+    pub max_steps: Option<u64>,
+}
+
+impl AdaptiveCfg {
+    /// `max_step_s`, or the output interval of `proto`.
+    pub fn max_step_or(&self, proto: &myolab_core::simulate::Protocol<'_>) -> f64 {
+        self.max_step_s.unwrap_or(1.0 / proto.output_rate_hz)
+    }
 }
 
 fn default_rtol() -> f64 {

@@ -2,7 +2,7 @@
 
 use crate::error::{ConfigError, Error, Result};
 use crate::experiment::{BuiltModel, Experiment, IntegratorCfg, ModelKind};
-use myolab_core::integrate::{DormandPrince, Heun, Integrator, Rk4, Sdirk2, Stats};
+use myolab_core::integrate::{DormandPrince, Heun, Integrator, Rk4, Rodas3, Sdirk2, Stats};
 use myolab_core::model::MuscleModel;
 use myolab_core::simulate::{simulate, Protocol, Simulated};
 use myolab_core::ParamError;
@@ -68,27 +68,30 @@ fn integrate_with<const N: usize, M: MuscleModel<N>>(
         })
     }
     let c = |table: &'static str| move |e: ParamError| param_to_config(table, e);
-    match *cfg {
-        IntegratorCfg::Rk4 { step_s } => go(m, Rk4::new(step_s).map_err(c("integrator"))?, proto),
-        IntegratorCfg::Heun { step_s } => go(m, Heun::new(step_s).map_err(c("integrator"))?, proto),
-        IntegratorCfg::DormandPrince {
-            rtol,
-            atol,
-            max_step_s,
-            max_steps,
-        } => {
-            let h = max_step_s.unwrap_or(1.0 / proto.output_rate_hz);
-            let mut dp = DormandPrince::new(rtol, atol, h).map_err(c("integrator"))?;
-            if let Some(n) = max_steps {
-                dp = dp.with_max_steps(n).map_err(c("integrator"))?;
-            }
-            go(m, dp, proto)
+    match cfg {
+        IntegratorCfg::Rk4 { step_s } => go(m, Rk4::new(*step_s).map_err(c("integrator"))?, proto),
+        IntegratorCfg::Heun { step_s } => go(m, Heun::new(*step_s).map_err(c("integrator"))?, proto),
+        IntegratorCfg::DormandPrince(a) => {
+            let i = DormandPrince::new(a.rtol, a.atol, a.max_step_or(proto));
+            let i = i.and_then(|i| match a.max_steps {
+                Some(n) => i.with_max_steps(n),
+                None => Ok(i),
+            });
+            go(m, i.map_err(c("integrator"))?, proto)
         }
         IntegratorCfg::Sdirk2 { step_s, newton_tol } => go(
             m,
-            Sdirk2::new(step_s, newton_tol).map_err(c("integrator"))?,
+            Sdirk2::new(*step_s, *newton_tol).map_err(c("integrator"))?,
             proto,
         ),
+        IntegratorCfg::Rodas3(a) => {
+            let i = Rodas3::new(a.rtol, a.atol, a.max_step_or(proto));
+            let i = i.and_then(|i| match a.max_steps {
+                Some(n) => i.with_max_steps(n),
+                None => Ok(i),
+            });
+            go(m, i.map_err(c("integrator"))?, proto)
+        }
     }
 }
 

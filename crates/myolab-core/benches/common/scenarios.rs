@@ -5,7 +5,7 @@
 
 use myolab_core::activation::{ActivationDynamics, ActivationSignal, FirstOrder, LowPass};
 use myolab_core::boundary::{Boundary, ServoLever};
-use myolab_core::integrate::{DormandPrince, Sdirk2};
+use myolab_core::integrate::{DormandPrince, Rodas3, Sdirk2};
 use myolab_core::model::presets::{cat_soleus, stick_insect, STICK_INSECT_SET_LENGTH_MM};
 use myolab_core::model::{FourElement, TwoElement, TwoElementParams};
 use myolab_core::signal::length::BandLimitedNoise;
@@ -79,9 +79,20 @@ pub fn cat_accurate() -> DormandPrince {
     DormandPrince::new(CAT_ACCURATE_RTOL, 1e-8, 1e-3).unwrap()
 }
 
-pub const INSECT_ACCURATE_STEP_S: f64 = 2.5e-4;
-pub fn insect_accurate() -> Sdirk2 {
-    Sdirk2::new(INSECT_ACCURATE_STEP_S, 1e-10).unwrap()
+/// Stick insect: the adaptive Rosenbrock method RODAS3 at rtol 1e-2 (0.0046 mN; 2e-2 is
+/// 0.011 mN off), steps of at most the 1 ms output interval: about 1,250 steps and 5,400
+/// right-hand sides per simulated second. Its error estimate is pessimistic here (rtol 1e-2
+/// of the state gives 1e-4 of the force) and the test holds the force error itself.
+pub const INSECT_ACCURATE_RTOL: f64 = 1e-2;
+pub fn insect_accurate() -> Rodas3 {
+    Rodas3::new(INSECT_ACCURATE_RTOL, 1e-8, 1e-3).unwrap()
+}
+
+/// The fastest SDIRK2 setting at the same accuracy: 0.25 ms (0.0046 mN; 0.5 ms: 0.040 mN),
+/// 4,000 steps and about 24,700 right-hand sides and Jacobians (its Newton iterations).
+pub const INSECT_SDIRK2_STEP_S: f64 = 2.5e-4;
+pub fn insect_accurate_sdirk2() -> Sdirk2 {
+    Sdirk2::new(INSECT_SDIRK2_STEP_S, 1e-10).unwrap()
 }
 
 /// The population's settings: its muscles differ, and an adaptive tolerance bounds the local

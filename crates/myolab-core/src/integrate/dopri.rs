@@ -1,4 +1,4 @@
-use super::{check_finite, Integrator, OdeSystem, Stats};
+use super::{check_finite, Integrator, OdeSystem, Stats, StepBudget};
 use crate::{positive, ParamError, SimError};
 
 /// Dormand-Prince 5(4) with embedded error estimate and step-size control (Dormand &
@@ -16,7 +16,7 @@ pub struct DormandPrince {
     h_min: f64,
     h_max: f64,
     h: f64,
-    max_steps: u64,
+    budget: StepBudget,
     stats: Stats,
 }
 
@@ -28,7 +28,7 @@ impl DormandPrince {
             h_min: 1e-12,
             h_max: positive("max_step_s", h_max_s)?,
             h: 0.0,
-            max_steps: crate::limits::MAX_ADAPTIVE_STEPS,
+            budget: StepBudget::default(),
             stats: Stats::default(),
         })
     }
@@ -37,24 +37,14 @@ impl DormandPrince {
     /// [`crate::limits::MAX_ADAPTIVE_STEPS`]): a run whose tolerance asks for steps near
     /// `h_min` over a long duration would otherwise run for hours.
     pub fn with_max_steps(mut self, max_steps: u64) -> Result<Self, ParamError> {
-        if max_steps == 0 {
-            return Err(ParamError::new("max_steps", 0.0, "must be at least 1"));
-        }
-        self.max_steps = max_steps;
+        self.budget = StepBudget::new(max_steps)?;
         Ok(self)
     }
 
     /// Count an accepted step ending at `t`.
     #[inline]
     fn accepted(&mut self, t: f64) -> Result<(), SimError> {
-        self.stats.steps += 1;
-        if self.stats.steps > self.max_steps {
-            return Err(SimError::TooManySteps {
-                t_s: t,
-                max_steps: self.max_steps,
-            });
-        }
-        Ok(())
+        self.budget.accept(&mut self.stats, t)
     }
 }
 

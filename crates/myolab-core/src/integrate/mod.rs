@@ -9,6 +9,7 @@
 //! | [`Heun`] | 2 | explicit | Blümel et al. ("improved Euler" + RK2 correction) |
 //! | [`DormandPrince`] | 5(4) | explicit, adaptive error control | non-stiff, tolerance-driven |
 //! | [`Sdirk2`] | 2 | L-stable implicit (Newton) | stiff: the stick-insect mass-damper |
+//! | [`Rodas3`] | 3(2) | L-stable, linearly implicit (Rosenbrock), adaptive or fixed step | stiff, tolerance-driven: no Newton iteration |
 //!
 //! Every method advances over an output interval `[t0, t1]` in whole internal steps, so the
 //! output is sampled at the requested rate whatever the internal step.
@@ -16,13 +17,15 @@
 mod dopri;
 mod explicit;
 pub mod linalg;
+mod rosenbrock;
 mod sdirk;
 
 pub use dopri::DormandPrince;
 pub use explicit::{Heun, Rk4};
+pub use rosenbrock::Rodas3;
 pub use sdirk::Sdirk2;
 
-use crate::SimError;
+use crate::{ParamError, SimError};
 
 /// `dy/dt = f(t, y)`.
 pub trait OdeSystem<const N: usize> {
@@ -38,6 +41,35 @@ pub trait OdeSystem<const N: usize> {
     fn rhs_and_jacobian(&mut self, t: f64, y: &[f64; N]) -> ([f64; N], [[f64; N]; N]) {
         (self.rhs(t, y), self.jacobian(t, y))
     }
+
+    /// `∂f/∂t` at `(t, y)` from the right, for the linearly implicit methods of
+    /// non-autonomous systems; `f = f(t, y)` is given. The inputs (activation, length
+    /// program) may have a kink at `t + within_s`, so a difference must stay inside
+    /// `[t, t + within_s]`. The default is a forward difference
+    /// ([`forward_time_difference`]).
+    fn time_derivative(&mut self, t: f64, y: &[f64; N], f: &[f64; N], within_s: f64) -> [f64; N] {
+        forward_time_difference(self, t, y, f, within_s)
+    }
+}
+
+/// `(f(t + δ, y) − f(t, y)) / δ` with `δ = √ε·max(|t|, 1)`, at most half of `within_s`
+/// (so that it does not cross a kink of the inputs at the end of the step).
+pub fn forward_time_difference<const N: usize, S: OdeSystem<N> + ?Sized>(
+    sys: &mut S,
+    t: f64,
+    y: &[f64; N],
+    f: &[f64; N],
+    within_s: f64,
+) -> [f64; N] {
+    let delta = (f64::EPSILON.sqrt() * t.abs().max(1.0)).min(0.5 * within_s);
+    if delta.is_nan() || delta <= 0.0 {
+        return [0.0; N];
+    }
+    // the time actually represented, so that the quotient uses the true increment
+    let t1 = t + delta;
+    let delta = t1 - t;
+    let f1 = sys.rhs(t1, y);
+    std::array::from_fn(|i| (f1[i] - f[i]) / delta)
 }
 
 /// Forward-difference Jacobian with steps `√ε·max(|y_j|, 1)`.
@@ -122,6 +154,55 @@ pub(crate) fn step_end(t0: f64, t1: f64, h: f64, k: usize, n: usize) -> f64 {
         t1
     } else {
         t0 + (k + 1) as f64 * h
+    }
+}
+
+/// Run `step(t, h)` over the equal substeps of at most `max_step` that cover `[t0, t1]`
+/// (the last ends exactly at `t1`, [`step_end`]); the number of substeps.
+pub(crate) fn for_each_substep(
+    t0: f64,
+    t1: f64,
+    max_step: f64,
+    mut step: impl FnMut(f64, f64) -> Result<(), SimError>,
+) -> Result<usize, SimError> {
+    let (n, h) = substeps(t0, t1, max_step);
+    for k in 0..n {
+        let t = t0 + k as f64 * h;
+        step(t, step_end(t0, t1, h, k, n) - t)?;
+    }
+    Ok(n)
+}
+
+/// The accepted-step budget of an adaptive method ([`crate::limits::MAX_ADAPTIVE_STEPS`]
+/// unless set): a run whose tolerance asks for steps near the smallest over a long duration
+/// would otherwise run for hours.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StepBudget(u64);
+
+impl Default for StepBudget {
+    fn default() -> Self {
+        Self(crate::limits::MAX_ADAPTIVE_STEPS)
+    }
+}
+
+impl StepBudget {
+    pub(crate) fn new(max_steps: u64) -> Result<Self, ParamError> {
+        if max_steps == 0 {
+            return Err(ParamError::new("max_steps", 0.0, "must be at least 1"));
+        }
+        Ok(Self(max_steps))
+    }
+
+    /// Count an accepted step ending at `t`; [`SimError::TooManySteps`] past the budget.
+    pub(crate) fn accept(self, stats: &mut Stats, t: f64) -> Result<(), SimError> {
+        stats.steps += 1;
+        if stats.steps > self.0 {
+            return Err(SimError::TooManySteps {
+                t_s: t,
+                max_steps: self.0,
+            });
+        }
+        Ok(())
     }
 }
 

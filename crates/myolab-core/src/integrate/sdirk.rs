@@ -1,4 +1,4 @@
-use super::{check_finite, linalg, substeps, Integrator, OdeSystem, Stats};
+use super::{check_finite, for_each_substep, linalg, Integrator, OdeSystem, Stats};
 use crate::{positive, ParamError, SimError};
 
 /// γ of Alexander's two-stage SDIRK method, `1 − 1/√2`.
@@ -211,13 +211,10 @@ impl<const N: usize> Integrator<N> for Sdirk2 {
         t1: f64,
         y: &mut [f64; N],
     ) -> Result<(), SimError> {
-        let (n, h) = substeps(t0, t1, self.max_step_s);
-        for k in 0..n {
-            let t = t0 + k as f64 * h;
-            // the last step ends exactly at t1 (see step_end)
-            let h_k = super::step_end(t0, t1, h, k, n) - t;
-            *y = self.step(sys, t, y, h_k, 0)?;
-        }
+        for_each_substep(t0, t1, self.max_step_s, |t, h| {
+            *y = self.step(sys, t, y, h, 0)?;
+            Ok(())
+        })?;
         check_finite(y, t1)
     }
     fn stats(&self) -> Stats {

@@ -143,3 +143,74 @@ fn dense_output_is_fourth_order_inside_a_step() {
     let p = (mid_error(0.4) / mid_error(0.2)).log2();
     assert!((p - 5.0).abs() < 0.3, "local order of the dense output {p}");
 }
+
+#[test]
+fn rodas3_converges_with_order_three() {
+    // its error constants make the order approach 3 from below (2.3 between h = 0.05 and
+    // 0.025, 2.73, 2.88, 2.94 on halving): measured where it is asymptotic
+    let e1 = error_at_1(|h| Rodas3::fixed(h).unwrap(), 1.0 / 160.0);
+    let e2 = error_at_1(|h| Rodas3::fixed(h).unwrap(), 1.0 / 320.0);
+    let p = (e1 / e2).log2();
+    assert!((p - 3.0).abs() < 0.1, "measured order {p}");
+}
+
+/// The error of RODAS3 at fixed step `h` on Prothero-Robinson at t = 1.
+fn rodas3_stiff_error(h: f64) -> f64 {
+    let mut y = [0.0];
+    let mut r = Rodas3::fixed(h).unwrap();
+    r.advance(&mut ProtheroRobinson, 0.0, 1.0, &mut y).unwrap();
+    (y[0] - 1f64.sin()).abs()
+}
+
+#[test]
+fn rodas3_is_stable_and_accurate_where_rk4_explodes() {
+    // h·|λ| = 1e3 .. 1e5: L-stability damps the fast mode and stiff accuracy keeps the
+    // slow solution: the error is O(h/|λ|) in this regime (2.6e-8 at h = 0.1, halving
+    // with h), far below the non-stiff error at the same step
+    for h in [1e-1, 5e-2, 1e-2, 1e-3] {
+        let e = rodas3_stiff_error(h);
+        assert!(e < 3e-7 * h / 0.1 + 1e-9, "h = {h}: error {e}");
+    }
+    let mut y = [0.0];
+    assert!(Rk4::new(1e-3)
+        .unwrap()
+        .advance(&mut ProtheroRobinson, 0.0, 1.0, &mut y)
+        .is_err());
+}
+
+#[test]
+fn rodas3_meets_its_tolerance_adaptively() {
+    let run = |rtol: f64| {
+        let mut y = [1.0, 0.0];
+        let mut r = Rodas3::new(rtol, rtol * 1e-3, 1.0).unwrap();
+        for k in 0..10 {
+            r.advance(&mut Harmonic, k as f64, (k + 1) as f64, &mut y)
+                .unwrap();
+        }
+        let err = ((y[0] - 10f64.cos()).powi(2) + (y[1] + 10f64.sin()).powi(2)).sqrt();
+        (err, <Rodas3 as Integrator<2>>::stats(&r))
+    };
+    let (tight, st_tight) = run(1e-8);
+    let (loose, st_loose) = run(1e-5);
+    assert!(tight < 1e-6, "error {tight}");
+    assert!(loose > 10.0 * tight, "{loose} vs {tight}");
+    assert!(st_tight.steps > 3 * st_loose.steps, "{st_tight:?} {st_loose:?}");
+    // per attempt: f and J together, ∂f/∂t, two more stages (stage 2 reuses f); a
+    // rejected attempt reuses the linearisation
+    assert_eq!(st_tight.jacobian_evaluations, st_tight.steps);
+    assert_eq!(
+        st_tight.rhs_evaluations,
+        2 * st_tight.steps + 2 * (st_tight.steps + st_tight.rejected_steps)
+    );
+}
+
+#[test]
+fn rodas3_adaptive_steps_are_set_by_accuracy_not_stiffness() {
+    // the stiff mode (λ = −1e6) relaxes at once; the slow solution sin t sets the step
+    let mut y = [0.0];
+    let mut r = Rodas3::new(1e-6, 1e-9, 1.0).unwrap();
+    r.advance(&mut ProtheroRobinson, 0.0, 1.0, &mut y).unwrap();
+    assert!((y[0] - 1f64.sin()).abs() < 1e-5, "{y:?}");
+    let st = <Rodas3 as Integrator<1>>::stats(&r);
+    assert!(st.steps < 200, "{st:?}");
+}
