@@ -151,14 +151,18 @@ impl HillFit {
     fn window_residuals(&self, a: &Applied, mut out: impl FnMut(f64)) -> Result<(), String> {
         let (m, offset) = (&a.model, a.offset_mm);
         for w in &self.steady {
+            // the samples of a window lie close together: each solve starts from the last
+            let mut guess = None;
             for i in 0..w.forces_n.len() {
-                let (_, f) = m
-                    .steady_state(
+                let (l, f) = m
+                    .steady_state_near(
                         w.activation,
                         offset + w.lengths_mm[i],
                         w.velocities_mm_per_s[i],
+                        guess,
                     )
                     .map_err(|e| format!("{}: {e}", w.name))?;
+                guess = Some(l);
                 out(w.weight * (f - w.forces_n[i]));
             }
         }

@@ -137,6 +137,36 @@ pub(crate) fn bisect(mut lo: f64, mut hi: f64, g: impl Fn(f64) -> f64) -> Option
     Some(0.5 * (lo + hi))
 }
 
+/// Plain Newton for the root of a decreasing `g` from a close guess `x0` (a neighbouring
+/// sample's root): the root when the iteration stays inside `(lo, hi)` with `g' < 0` and
+/// its step falls below 1e-13 relative within 8 steps, else `None` (the caller then solves
+/// by [`solve_bracketed`]). It saves computing and checking a bracket where the guess is
+/// good.
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must decline
+pub(crate) fn newton_near(
+    x0: f64,
+    lo: f64,
+    hi: f64,
+    g: impl Fn(f64) -> (f64, f64),
+) -> Option<f64> {
+    let mut x = x0;
+    for _ in 0..8 {
+        if !(x > lo && x < hi) {
+            return None;
+        }
+        let (gx, dg) = g(x);
+        if !(dg < 0.0) || !gx.is_finite() {
+            return None;
+        }
+        let dx = gx / dg;
+        x -= dx;
+        if dx.abs() <= 1e-13 * x.abs() {
+            return (x > lo && x < hi).then_some(x);
+        }
+    }
+    None
+}
+
 /// Safeguarded Newton (Numerical Recipes' `rtsafe`) for a root of `g` on `[lo, hi]`, with
 /// `g(lo) > 0 >= g(hi)` expected; `g` returns its value and derivative. A Newton step that
 /// leaves the bracket, or does not halve the bracket fast enough, is replaced by bisection,
@@ -184,6 +214,18 @@ pub(crate) fn solve_bracketed(
 #[cfg(test)]
 mod solver_tests {
     use super::*;
+
+    #[test]
+    fn newton_near_a_guess_converges_or_declines() {
+        let g = |x: f64| (2.0 - x * x, -2.0 * x);
+        let r = newton_near(1.4, 0.0, 3.0, g).unwrap();
+        assert!((r - 2f64.sqrt()).abs() < 1e-14);
+        // leaving the interval, a wrong-signed slope or no number: declined, not wrong
+        assert!(newton_near(-1.0, 0.0, 3.0, g).is_none());
+        assert!(newton_near(1.4, 0.0, 1.2, g).is_none());
+        assert!(newton_near(1.4, 0.0, 3.0, |x| (x - 2f64.sqrt(), 1.0)).is_none());
+        assert!(newton_near(f64::NAN, 0.0, 3.0, g).is_none());
+    }
 
     #[test]
     fn bracketed_newton_finds_roots_of_smooth_and_kinked_functions() {

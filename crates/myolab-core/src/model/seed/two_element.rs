@@ -6,7 +6,7 @@ use crate::element::force_length::OttenForceLength;
 use crate::element::force_velocity::HillForceVelocity;
 use crate::element::table::{HermiteTable, Tabulable};
 use crate::element::{Elastic, Eval, ForceLength, ForceVelocity, InvertibleForceVelocity};
-use crate::model::{bisect, solve_bracketed, Drive, ForceUnit, MuscleModel, ParamInfo};
+use crate::model::{bisect, newton_near, solve_bracketed, Drive, ForceUnit, MuscleModel, ParamInfo};
 use crate::{non_negative, positive, ParamError, SimError};
 use serde::{Deserialize, Serialize};
 
@@ -392,6 +392,20 @@ impl TwoElement {
         length_mm: f64,
         velocity_mm_per_s: f64,
     ) -> Result<(f64, f64), SimError> {
+        self.steady_state_near(activation, length_mm, velocity_mm_per_s, None)
+    }
+
+    /// [`Self::steady_state`] with the Newton iteration started at `guess_fibre_mm` (the
+    /// fibre length of a neighbouring sample, say) when it lies inside the bracket; the same
+    /// root to the solver's tolerance (1e-13 relative), in fewer steps.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    pub fn steady_state_near(
+        &self,
+        activation: f64,
+        length_mm: f64,
+        velocity_mm_per_s: f64,
+        guess_fibre_mm: Option<f64>,
+    ) -> Result<(f64, f64), SimError> {
         let err = SimError::NoSteadyState {
             length_mm,
             velocity_mm_per_s,
@@ -411,9 +425,6 @@ impl TwoElement {
         if !(hi > 0.0) || !fv.is_finite() {
             return Err(err);
         }
-        // at `lo` the tendon carries more than any CE (≤ F_FV) plus the PE at `hi` can
-        let target = fv + self.parallel(hi).value + 0.5;
-        let lo = (length_mm - ls * (1.0 + self.se.length_at(target))) / ca;
         let g = |l: f64| {
             let e = self.se.elastic_force((length_mm - l * ca - ls) / ls);
             let c = self.capacity_eval(act, l);
@@ -423,7 +434,18 @@ impl TwoElement {
                 -e.slope * ca / ls - c.slope * fv - p.slope,
             )
         };
-        let l = solve_bracketed(lo, hi, g).filter(|&l| l > 0.0).ok_or(err)?;
+        let near = guess_fibre_mm.and_then(|x0| newton_near(x0, 0.0, hi, g));
+        let l = match near {
+            Some(l) => l,
+            None => {
+                // at `lo` the tendon carries more than any CE (≤ F_FV) plus the PE at `hi` can
+                let target = fv + self.parallel(hi).value + 0.5;
+                let lo = (length_mm - ls * (1.0 + self.se.length_at(target))) / ca;
+                solve_bracketed(lo, hi, g)
+                    .filter(|&l| l > 0.0)
+                    .ok_or(err)?
+            }
+        };
         Ok((l, self.tendon(length_mm - l * ca) * self.params.f_max_n))
     }
 
@@ -622,6 +644,24 @@ mod tests {
         }
         println!("tendon: value {dv:.2e}, slope {ds:.2e} of {max_slope:.2}");
         assert!(dv < 1e-10 && ds < 1e-7 * max_slope, "{dv} {ds}");
+    }
+
+    #[test]
+    fn a_steady_state_from_a_guess_is_the_bracketed_root() {
+        let m = model();
+        for (act, len, v) in [(1.0, 66.0, 0.0), (0.3, 60.0, -20.0), (0.0, 70.0, 5.0), (0.8, 55.0, 40.0)] {
+            let (l, f) = m.steady_state(act, len, v).unwrap();
+            // close, far, outside the bracket, not a number: the same root
+            for guess in [l + 1e-4, l - 0.5, l * 1.5, -3.0, 1e9, f64::NAN] {
+                let (lg, fg) = m.steady_state_near(act, len, v, Some(guess)).unwrap();
+                assert!(
+                    (lg - l).abs() <= 1e-11 * l && (fg - f).abs() <= 1e-9 * f.abs().max(1e-9),
+                    "a = {act}, L = {len}, v = {v}, guess {guess}: {lg} vs {l}, {fg} vs {f}"
+                );
+            }
+        }
+        // no steady state stays an error with any guess
+        assert!(m.steady_state_near(1.0, 1.0, 0.0, Some(0.5)).is_err());
     }
 
     #[test]
