@@ -119,6 +119,53 @@ pub struct Huxley {
     u_per_v: f64,
 }
 
+/// Move the bond distribution by `k` cells (towards higher `x` for `k > 0`): bonds that
+/// leave the grid are lost (the grid spans −2h to 4h, where none survive), cells that enter
+/// it are empty.
+fn shift_cells(n: &mut [f64], k: isize) {
+    let m = k.unsigned_abs().min(n.len());
+    if k > 0 {
+        n.rotate_right(m);
+        n[..m].fill(0.0);
+    } else if k < 0 {
+        n.rotate_left(m);
+        let len = n.len();
+        n[len - m..].fill(0.0);
+    }
+}
+
+/// [`Huxley::decay_tables`].
+struct DecayTables {
+    /// `x < 0`: `exp(−g2·dt)`, the same for every cell.
+    below: f64,
+    /// `0 ≤ x ≤ 1`: `exp(−(f1 + g1)·x_i·dt)`.
+    mid: Vec<f64>,
+    /// `x > 1`: `exp(−((g1 + g3)·x_i − g3)·dt)`.
+    above: Vec<f64>,
+    k_mid_dt: f64,
+    k_hi_dt: f64,
+}
+
+impl DecayTables {
+    /// The per-step factors of the two `x`-dependent branches at grid offset `offset`.
+    fn at_offset(&self, offset: f64) -> (f64, f64) {
+        ((-self.k_mid_dt * offset).exp(), (-self.k_hi_dt * offset).exp())
+    }
+
+    /// Cell `i`'s factor, its displacement `x_i + offset` being `x` (the branch tests are
+    /// those of [`Huxley::rates`]).
+    #[inline]
+    fn factor(&self, i: usize, x: f64, (s_mid, s_hi): (f64, f64)) -> f64 {
+        if x < 0.0 {
+            self.below
+        } else if x <= 1.0 {
+            self.mid[i] * s_mid
+        } else {
+            self.above[i] * s_hi
+        }
+    }
+}
+
 /// Stimulation of a pool of motor units: each unit's spike times and weight (fraction of
 /// fibres; the weights should sum to 1 for a fully recruited muscle).
 #[derive(Debug, Clone, PartialEq)]
@@ -196,6 +243,26 @@ impl Huxley {
             (p.f1_per_s * x, p.g1_per_s * x)
         } else {
             (0.0, p.g1_per_s * x + p.g3_per_s * (x - 1.0))
+        }
+    }
+
+    /// The decay factors `exp(−(f + g)(x_i + offset)·dt)` of every cell, factorised: on each
+    /// branch of [`Self::rates`] the rate sum is linear in `x`, so the factor is a per-cell
+    /// table times one exponential per step and branch (two per step instead of one per
+    /// cell; equal to the direct exponential to rounding, tested).
+    fn decay_tables(&self, dt: f64) -> DecayTables {
+        let p = &self.p;
+        let (k_mid, k_hi) = (p.f1_per_s + p.g1_per_s, p.g1_per_s + p.g3_per_s);
+        DecayTables {
+            below: (-p.g2_per_s * dt).exp(),
+            mid: self.x.iter().map(|&x| (-k_mid * x * dt).exp()).collect(),
+            above: self
+                .x
+                .iter()
+                .map(|&x| (-(k_hi * x - p.g3_per_s) * dt).exp())
+                .collect(),
+            k_mid_dt: k_mid * dt,
+            k_hi_dt: k_hi * dt,
         }
     }
 
@@ -299,6 +366,7 @@ impl Huxley {
         let out_every = 1.0 / output_rate_hz;
         let mut next_out = 0usize;
         let decay_c = (-dt / p.calcium_tau_s).exp();
+        let decay = self.decay_tables(dt);
         let mut v_f = 0.0;
         for step in 0..=steps {
             let t = step as f64 * dt;
@@ -312,13 +380,12 @@ impl Huxley {
                 alpha += w * self.activation_of_calcium(calcium[u]);
             }
             let (l_mt, v_mt) = length.eval(t);
-            let m0: f64 = n.iter().sum::<f64>() * dx;
-            let m1: f64 = n
+            // the bond moments in one pass (the same sums, in the same order)
+            let (s0, s1) = n
                 .iter()
                 .zip(&self.x)
-                .map(|(n, x)| n * (x + offset))
-                .sum::<f64>()
-                * dx;
+                .fold((0.0, 0.0), |(s0, s1), (n, x)| (s0 + n, s1 + n * (x + offset)));
+            let (m0, m1) = (s0 * dx, s1 * dx);
             let f_cb = p.f_max_n * m1 / self.m1_star;
             let (f_pe, k_pe) = self.parallel(l_f);
             let (f_t, k_t) = self.tendon_force(l_mt - l_f * self.cos_theta);
@@ -330,14 +397,14 @@ impl Huxley {
                 break;
             }
             let a_eff = alpha * self.overlap(l_f);
-            for (r, &x) in rates.iter_mut().zip(&self.x) {
-                *r = self.rates(x + offset);
+            // the rates at the current positions and ∫ x·(f(α_eff − n) − g n) dx, in one pass
+            let mut r = 0.0;
+            for ((rt, &x), &ni) in rates.iter_mut().zip(&self.x).zip(&n) {
+                let xs = x + offset;
+                *rt = self.rates(xs);
+                r += xs * (rt.0 * (a_eff - ni) - rt.1 * ni);
             }
-            // ∫ x·(f(α_eff − n) − g n) dx
-            let r: f64 = (0..nc)
-                .map(|i| (self.x[i] + offset) * (rates[i].0 * (a_eff - n[i]) - rates[i].1 * n[i]))
-                .sum::<f64>()
-                * dx;
+            let r = r * dx;
             let gap = f_t - (f_cb + f_pe) * self.cos_theta;
             let c = self.u_per_v;
             let num =
@@ -353,26 +420,30 @@ impl Huxley {
                 });
             }
             // reaction at the current positions, exact per cell
+            let step_factors = decay.at_offset(offset);
             for i in 0..nc {
                 let (f, g) = rates[i];
                 let k = f + g;
                 if k > 0.0 {
                     let eq = a_eff * f / k;
-                    n[i] = eq + (n[i] - eq) * (-k * dt).exp();
+                    let e = decay.factor(i, self.x[i] + offset, step_factors);
+                    n[i] = eq + (n[i] - eq) * e;
                 }
             }
-            // exact transport: the grid moves with the filaments
+            // exact transport: the grid moves with the filaments, by whole cells once the
+            // offset passes half a cell (counted first, then one shift: a fast stretch moves
+            // many cells per step, and shifting one cell at a time cost 75 % of the run)
             offset += v_f * c * dt;
+            let (mut right, mut left) = (0usize, 0usize);
             while offset >= 0.5 * dx {
-                n.rotate_right(1);
-                n[0] = 0.0;
+                right += 1;
                 offset -= dx;
             }
             while offset < -0.5 * dx {
-                n.rotate_left(1);
-                n[nc - 1] = 0.0;
+                left += 1;
                 offset += dx;
             }
+            shift_cells(&mut n, right as isize - left as isize);
             for c in calcium.iter_mut() {
                 *c *= decay_c;
             }
@@ -541,6 +612,47 @@ mod tests {
         // and the difference is a transient, decaying with the bond kinetics
         let (a2, b2) = (at(&stretched, 1.15), at(&isometric, 1.15));
         assert!((a2 - b2).abs() < (a - b).abs(), "{a2} vs {b2}");
+    }
+
+    #[test]
+    fn a_shift_by_k_cells_is_k_shifts_by_one() {
+        let base: Vec<f64> = (1..=7).map(f64::from).collect();
+        for k in -9isize..=9 {
+            let mut one = base.clone();
+            for _ in 0..k.unsigned_abs() {
+                if k > 0 {
+                    one.rotate_right(1);
+                    one[0] = 0.0;
+                } else {
+                    one.rotate_left(1);
+                    one[6] = 0.0;
+                }
+            }
+            let mut once = base.clone();
+            shift_cells(&mut once, k);
+            assert_eq!(once, one, "k = {k}");
+        }
+    }
+
+    #[test]
+    fn factorised_decay_equals_the_direct_exponential() {
+        let m = Huxley::new(HuxleyParams::default()).unwrap();
+        let dt = m.p.dt_s;
+        let t = m.decay_tables(dt);
+        let dx = m.dx();
+        let mut worst: f64 = 0.0;
+        for j in 0..=40 {
+            let offset = -0.5 * dx + j as f64 * dx / 40.0;
+            let s = t.at_offset(offset);
+            for (i, &x) in m.x.iter().enumerate() {
+                let (f, g) = m.rates(x + offset);
+                if f + g > 0.0 {
+                    let direct = (-(f + g) * dt).exp();
+                    worst = worst.max((t.factor(i, x + offset, s) - direct).abs() / direct);
+                }
+            }
+        }
+        assert!(worst < 1e-13, "relative difference {worst:e}");
     }
 
     #[test]
