@@ -359,6 +359,7 @@ def characterize(
     units: Optional[Mapping[str, str]] = None,
     gear_ratio: Optional[float] = None,
     invert_position: bool = False,
+    slow_activation: bool = True,
 ) -> Dict[str, Any]:
     """Characterize a muscle from its own recordings, as ``myolab characterize``
     (docs/characterize.md): each recording recognised (twitch, tetanus, work loop, ramp,
@@ -367,9 +368,10 @@ def characterize(
 
     Returns the dict ``characterize --json`` prints (``fit`` with estimates, standard errors
     and correlation; ``stages``; ``recordings`` with their kinds and errors;
-    ``determined_by``; ``assumed``; ``warnings``) plus ``toml``: the muscle file's text, which
-    :func:`predict` loads once saved. A fit with problems raises :class:`InputError` naming
-    them, unless ``accept_poor_fit``."""
+    ``determined_by``; ``assumed``; ``warnings``; ``notes``) plus ``toml``: the muscle file's
+    text, which :func:`predict` loads once saved. A fit with problems raises
+    :class:`InputError` naming them, unless ``accept_poor_fit``. ``slow_activation=False``
+    skips the test of a slow second activation component (``--no-slow-activation``)."""
     out, text, warnings = _myolab.characterize(
         _paths(recordings),
         _options(None, columns, units, gear_ratio, invert_position),
@@ -377,6 +379,7 @@ def characterize(
         activation,
         None if length_offset_mm is None else float(length_offset_mm),
         accept_poor_fit,
+        slow_activation,
     )
     _warn(warnings)
     result = json.loads(out)

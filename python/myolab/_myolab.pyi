@@ -77,6 +77,7 @@ def characterize(
     activation: str,
     length_offset_mm: Optional[float] = None,
     accept_poor_fit: bool = False,
+    slow_activation: bool = True,
 ) -> Tuple[str, str, List[str]]:
     """(`characterize --json` as JSON text, the muscle file's text, warnings)."""
 

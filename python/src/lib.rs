@@ -494,7 +494,7 @@ fn study_run_tasks(
 /// `characterize`: returns (the object `characterize --json` prints, the muscle file's text,
 /// warnings). A poor fit raises unless `accept_poor_fit`.
 #[pyfunction]
-#[pyo3(signature = (recordings, options_json, preset, activation, length_offset_mm=None, accept_poor_fit=false))]
+#[pyo3(signature = (recordings, options_json, preset, activation, length_offset_mm=None, accept_poor_fit=false, slow_activation=true))]
 fn characterize(
     py: Python<'_>,
     recordings: Vec<PathBuf>,
@@ -503,6 +503,7 @@ fn characterize(
     activation: &str,
     length_offset_mm: Option<f64>,
     accept_poor_fit: bool,
+    slow_activation: bool,
 ) -> PyResult<(String, String, Vec<String>)> {
     use myolab_pipeline::characterize::{characterize, Dynamics, Options};
     let map = column_map(options_json)?;
@@ -521,6 +522,7 @@ fn characterize(
                     dynamics,
                     length_offset_mm,
                     max_iterations: None,
+                    slow_activation,
                     // standard error, as the studies' progress (a notebook shows it)
                     progress: Some(|s| eprintln!("{s}")),
                 },

@@ -41,7 +41,7 @@ pub fn characterize_cmd(
     length_offset_mm: Option<f64>,
     sel: &Columns,
     plot: Option<&Path>,
-    accept_poor_fit: bool,
+    (accept_poor_fit, slow_activation): (bool, bool),
     json: bool,
 ) -> Result<()> {
     if recordings.is_empty() {
@@ -75,6 +75,7 @@ pub fn characterize_cmd(
             dynamics,
             length_offset_mm,
             max_iterations: None,
+            slow_activation,
             progress: Some(|s| eprintln!("{s}")),
         },
     )?;
@@ -136,7 +137,10 @@ fn print_characterization(c: &Characterization, json: bool) {
             if s.converged { "" } else { " (not converged)" }
         );
     }
-    println!("estimates (joint fit):");
+    for n in &c.notes {
+        println!("note: {n}");
+    }
+    println!("estimates (the last stage's fit):");
     for e in &c.report.estimates {
         println!(
             "  {:<22} {:>24}",

@@ -140,6 +140,10 @@ enum Command {
         /// Write the muscle file even when the fit has problems (see `fit`).
         #[arg(long)]
         accept_poor_fit: bool,
+        /// Do not test the slow activation component (two more fits where a tetanus is
+        /// among the recordings; docs/characterize.md).
+        #[arg(long)]
+        no_slow_activation: bool,
         #[arg(long)]
         json: bool,
     },
@@ -344,6 +348,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             select,
             plot,
             accept_poor_fit,
+            no_slow_activation,
             json,
         } => characterize_cmd::characterize_cmd(
             &recordings,
@@ -354,7 +359,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             length_offset_mm,
             &select,
             plot.as_deref(),
-            accept_poor_fit,
+            (accept_poor_fit, !no_slow_activation),
             json,
         ),
         Command::Predict {

@@ -75,6 +75,31 @@ fn characterize_then_predict_held_out_loops_from_their_own_stimulus() {
     }
     let text = std::fs::read_to_string(&muscle).unwrap();
     assert!(text.contains("[activation]") && text.contains("[characterize]"));
+    // the slow activation component is tested (the tetanus) and, the truth having one
+    // component, left out; the note says so, in the JSON and the muscle file
+    let notes = c["notes"].as_array().unwrap();
+    assert!(
+        notes.iter().any(|n| n.as_str().unwrap().ends_with("not kept")),
+        "{notes:?}"
+    );
+    assert!(text.contains("slow activation component tested"));
+    // switched off, it is not tested, and the answer is the same
+    let muscle_off = dir.path().join("muscle-off.toml");
+    let off = run_json([
+        "characterize".as_ref(),
+        example("twitch.csv").as_os_str(),
+        example("tetanus.csv").as_os_str(),
+        example("loop-4.csv").as_os_str(),
+        "--out".as_ref(),
+        muscle_off.as_os_str(),
+        "--no-slow-activation".as_ref(),
+        "--json".as_ref(),
+    ]);
+    assert_eq!(
+        off["notes"][0].as_str().unwrap(),
+        "slow activation component not tested (switched off)"
+    );
+    assert_eq!(off["fit"]["estimates"], c["fit"]["estimates"]);
 
     let out = dir.path().join("pred");
     let p = run_json([

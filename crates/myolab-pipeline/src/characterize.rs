@@ -9,6 +9,7 @@
 //! |---|---|---|
 //! | passive | passive stretches (no stimulus, moving) | `pe_scale`, `pe_shape` |
 //! | activation | twitches, tetani (isometric) | `f_max_n`, activation (`tau_act_s`, `tau_deact_s` or `tau_s`, `pulse_width_s`, `emd_s`); `length_offset_mm` when the isometric recordings sit at two or more lengths |
+//! | force_length | the isometric recordings, when at three or more lengths over at least 0.2 l_opt | `fl_omega`, `f_max_n`; `length_offset_mm` as above |
 //! | force_velocity | work loops, ramps (stimulated, moving) | `v_max_lopt_per_s`, `fv_curvature`; with no isometric recording also the activation stage's |
 //! | joint | all | every parameter freed above |
 //!
@@ -24,7 +25,7 @@ use crate::validate::{determined_by, FitReport};
 use myolab_core::activation::{StimulusActivation, StimulusDynamics};
 use myolab_core::model::{presets, TwoElement, TwoElementParams};
 use myolab_fit::hill::{FreeParameter, HillFit, HillFitted, LENGTH_OFFSET};
-use myolab_fit::{Bound, Options as LmOptions};
+use myolab_fit::{Bound, Options as LmOptions, Residuals};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -57,6 +58,9 @@ pub struct Options {
     /// which the fibre is at l_opt with the tendon at its slack length.
     pub length_offset_mm: Option<f64>,
     pub max_iterations: Option<usize>,
+    /// Test the slow activation component where a tetanus is among the recordings (the
+    /// `slow_activation` stage; two more fits of the last stage's size).
+    pub slow_activation: bool,
     /// Told each stage as it starts (the CLI prints it on standard error); the pipeline
     /// itself prints nothing.
     pub progress: Option<fn(&str)>,
@@ -69,6 +73,7 @@ impl Default for Options {
             dynamics: Dynamics::FirstOrder,
             length_offset_mm: None,
             max_iterations: None,
+            slow_activation: true,
             progress: None,
         }
     }
@@ -134,6 +139,8 @@ pub struct Characterization {
     pub determined_by: BTreeMap<String, Vec<String>>,
     pub assumed: Vec<Assumed>,
     pub warnings: Vec<String>,
+    /// Decisions the characterization made and why (the slow activation component's test).
+    pub notes: Vec<String>,
 }
 
 impl Characterization {
@@ -152,6 +159,7 @@ impl Characterization {
             determined_by: &self.determined_by,
             assumed: &self.assumed,
             warnings: &self.warnings,
+            notes: &self.notes,
         }
     }
 
@@ -217,6 +225,7 @@ struct ReportView<'a> {
     determined_by: &'a BTreeMap<String, Vec<String>>,
     assumed: &'a [Assumed],
     warnings: &'a [String],
+    notes: &'a [String],
 }
 
 /// Data-driven starting values: F_max from the largest developed force, the activation
@@ -332,6 +341,21 @@ fn mtu_at_lopt(p: &TwoElementParams) -> f64 {
     p.l_opt_mm * p.pennation_deg.to_radians().cos() + p.tendon_slack_mm
 }
 
+/// How many of `lengths` differ from every other counted one by more than `tol`.
+fn distinct_lengths(lengths: &[f64], tol: f64) -> usize {
+    let mut v = lengths.to_vec();
+    v.sort_by(f64::total_cmp);
+    let mut n = 0;
+    let mut last = f64::NEG_INFINITY;
+    for x in v {
+        if x - last > tol {
+            n += 1;
+            last = x;
+        }
+    }
+    n
+}
+
 fn median_length(r: &MuscleRecording) -> f64 {
     let mut v = r.length_mm.clone();
     v.sort_by(f64::total_cmp);
@@ -375,6 +399,10 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
     let spread = lengths.iter().copied().fold(f64::NEG_INFINITY, f64::max)
         - lengths.iter().copied().fold(f64::INFINITY, f64::min);
     let offset_free = opts.length_offset_mm.is_none() && spread > 0.05 * base.l_opt_mm;
+    // three or more lengths, over at least a fifth of l_opt, determine the force-length
+    // width as well (two fix only a position on the curve)
+    let fl_free = distinct_lengths(&lengths, 0.02 * base.l_opt_mm) >= 3
+        && spread >= 0.2 * base.l_opt_mm;
 
     let act_names: Vec<&str> = activation.names().to_vec();
     let mut stages = Vec::new();
@@ -417,6 +445,16 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
             f.push((LENGTH_OFFSET.into(), Bound::Free));
         }
         plan.push(("activation", isometric.clone(), f));
+        if fl_free {
+            let mut f = vec![
+                ("fl_omega".to_string(), Bound::Positive),
+                ("f_max_n".to_string(), Bound::Positive),
+            ];
+            if offset_free {
+                f.push((LENGTH_OFFSET.into(), Bound::Free));
+            }
+            plan.push(("force_length", isometric.clone(), f));
+        }
     }
     if !dynamic.is_empty() {
         let mut f = vec![
@@ -437,6 +475,8 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
     // the data-driven start, kept for a second joint fit (below)
     let start_point = (params, offset, activation);
     let mut last: Option<(HillFitted, HillFit)> = None;
+    // the recordings and free parameters of the last stage run (the answer's)
+    let mut last_stage: (Vec<&MuscleRecording>, Vec<(String, Bound)>) = (Vec::new(), Vec::new());
     let n_stages = plan.len();
     let all: Vec<&MuscleRecording> = plan.iter().flat_map(|p| p.1.iter().copied()).collect();
     for (name, rs, free) in plan {
@@ -473,6 +513,7 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
             .expect("stimulus activation kept");
         stages.push(stage_report(name, &rs, &free, &fitted));
         last = Some((fitted, problem));
+        last_stage = (rs, free);
     }
     if n_stages > 1 {
         let mut free: Vec<(String, Bound)> = Vec::new();
@@ -507,6 +548,34 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
             .expect("stimulus activation kept");
         stages.push(stage_report("joint", &rs, &free, &fitted));
         last = Some((fitted, problem));
+        last_stage = (rs, free);
+    }
+    let mut notes = Vec::new();
+    if !opts.slow_activation {
+        notes.push("slow activation component not tested (switched off)".into());
+    } else if recs.iter().any(|r| r.kind == Kind::Tetanus) {
+        let (rs, free) = &last_stage;
+        let current = last.as_ref().expect("at least one stage ran");
+        tell(opts, "slow_activation", rs.len(), free.len() + SLOW_FREE.len());
+        let (kept, note) =
+            try_slow_component((&params, offset, &activation), rs, free, lm, current)?;
+        notes.push(note);
+        if let Some(tried) = kept {
+            params = tried.0.params;
+            offset = tried.0.length_offset_mm;
+            activation = tried
+                .0
+                .stimulus_activation
+                .expect("stimulus activation kept");
+            let mut f = free.clone();
+            f.extend(SLOW_FREE.iter().map(|(n, b)| (n.to_string(), *b)));
+            for (p, _) in SLOW_FREE {
+                let e = determined.entry(p.to_string()).or_default();
+                e.extend(rs.iter().map(|r| r.path.display().to_string()));
+            }
+            stages.push(stage_report("slow_activation", rs, &f, &tried.0));
+            last = Some(tried);
+        }
     }
     let (fitted, problem) = last.expect("at least one stage ran");
     for d in determined.values_mut() {
@@ -580,7 +649,69 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
         determined_by: determined,
         assumed,
         warnings,
+        notes,
     })
+}
+
+/// The slow activation component's parameters when the characterization tests it, with
+/// their bounds.
+const SLOW_FREE: [(&str, Bound); 2] = [
+    ("slow_fraction", Bound::Interval(0.0, 0.9)),
+    ("tau_slow_s", Bound::Positive),
+];
+
+/// The starts of the slow component's refit: the active-state width (× the last stage's)
+/// and the slow part (fraction, time constant in s). On the simulated test muscle (a
+/// quarter relaxing with 0.15 s), of the four combinations of widths ×1, ×2 and slow parts
+/// (0.1, 0.3 s), (0.2, 0.1 s) three reached the noise and (×1, 0.1, 0.3 s) stopped at five
+/// times it; these are two of the three.
+const SLOW_STARTS: [(f64, (f64, f64)); 2] = [(1.0, (0.2, 0.1)), (2.0, (0.1, 0.3))];
+
+/// The slow second activation component (Blümel et al.'s diagnosis of their model's misfit,
+/// `StimulusActivation::with_slow`): where a tetanus shows the relaxation it changes, the
+/// last stage is refitted with it added, and it is kept only when the data clearly ask for
+/// it: the Bayesian information criterion `n·ln(RSS/n) + k·ln(n)` lower by more than 10 and
+/// no fit problem. The cost has several valleys (the one-component fit has bent F_max, the
+/// active-state width and the time constants to mimic the slow tail, and from there the
+/// second component can settle as a fast one), so the refit runs from the last stage's end
+/// with each of [`SLOW_STARTS`] and keeps the lowest cost. The kept fit (or `None`) and a note saying what was found.
+fn try_slow_component(
+    (params, offset, activation): (&TwoElementParams, f64, &StimulusActivation),
+    rs: &[&MuscleRecording],
+    free: &[(String, Bound)],
+    lm: LmOptions,
+    current: &(HillFitted, HillFit),
+) -> Result<(Option<(HillFitted, HillFit)>, String)> {
+    let mut f = free.to_vec();
+    f.extend(SLOW_FREE.iter().map(|(n, b)| (n.to_string(), *b)));
+    let mut best: Option<(HillFitted, HillFit)> = None;
+    for (k, (fraction, tau_s)) in SLOW_STARTS {
+        let a = activation
+            .with("pulse_width_s", k * activation.pulse_width_s())
+            .expect("every kind has a width")?
+            .with_slow(fraction, tau_s)?;
+        let got = fit_stage(params, offset, &a, rs, &f, lm)?;
+        if best.as_ref().is_none_or(|b| got.0.fit.rmse < b.0.fit.rmse) {
+            best = Some(got);
+        }
+    }
+    let tried = best.expect("at least one start");
+    let n = current.1.n_residuals() as f64;
+    let bic = |fit: &myolab_fit::Fit, k: usize| n * (fit.rmse * fit.rmse).ln() + k as f64 * n.ln();
+    let delta = bic(&tried.0.fit, f.len()) - bic(&current.0.fit, free.len());
+    let problems = crate::validate::fit_problems(&tried.1.free, &tried.0.fit);
+    let keep = delta < -10.0 && problems.is_empty();
+    let note = format!(
+        "slow activation component tested on the last stage's {} recording(s): ΔBIC = {delta:.1} (kept when below −10 with no fit problem){}; {}",
+        rs.len(),
+        if problems.is_empty() {
+            String::new()
+        } else {
+            format!(", fit problems: {}", problems.len())
+        },
+        if keep { "kept" } else { "not kept" }
+    );
+    Ok((keep.then_some(tried), note))
 }
 
 fn tell(opts: &Options, stage: &str, recordings: usize, parameters: usize) {

@@ -49,7 +49,21 @@ fn record(
     stimuli: &[f64],
     seed: u64,
 ) -> std::path::PathBuf {
-    let m = truth();
+    record_muscle(&truth(), dir, name, rate_hz, duration_s, length, stimuli, seed)
+}
+
+/// [`record`] of the muscle `m`.
+#[allow(clippy::too_many_arguments)]
+fn record_muscle(
+    m: &Muscle,
+    dir: &Path,
+    name: &str,
+    rate_hz: f64,
+    duration_s: f64,
+    length: impl Fn(f64) -> f64,
+    stimuli: &[f64],
+    seed: u64,
+) -> std::path::PathBuf {
     let n = (duration_s * rate_hz).round() as usize + 1;
     let t: Vec<f64> = (0..n).map(|k| k as f64 / rate_hz).collect();
     let l: Vec<f64> = t.iter().map(|&x| length(x)).collect();
@@ -197,6 +211,66 @@ fn a_twitch_a_tetanus_and_a_work_loop_recover_the_muscle_within_two_standard_err
     assert!(c.assumed.iter().any(|a| a.name == "length_offset_mm"));
     assert_eq!(c.determined_by["v_max_lopt_per_s"].len(), 1);
     assert_eq!(c.stages.last().unwrap().name, "joint");
+    // the truth has one activation component: the slow one is tested and left out
+    eprintln!("notes: {:?}", c.notes);
+    assert!(
+        c.notes.iter().any(|n| n.contains("slow activation component") && n.ends_with("not kept")),
+        "{:?}",
+        c.notes
+    );
+}
+
+#[test]
+fn a_slow_activation_component_is_added_when_the_tetanus_relaxation_asks_for_it() {
+    // a quarter of the truth's activation relaxes with 0.15 s (Blümel et al.'s diagnosis of
+    // their model): a twitch and a tetanus at 2 kHz. Isometric recordings do not determine
+    // v_max, so the truth has the preset's (with 6 l_opt/s against the assumed 4.65 the
+    // fraction came out 0.30, 20 SE off with a single start: the bias of a wrong assumed
+    // parameter)
+    let mut m = truth();
+    let mut p = *m.model.params();
+    p.v_max_lopt_per_s = presets::cat_soleus().v_max_lopt_per_s;
+    m.model = TwoElement::new(p).unwrap();
+    m.activation = m.activation.with_slow(0.25, 0.15).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let rate = EXAMPLE_RATE_HZ;
+    let recs = vec![
+        load(&record_muscle(&m, dir.path(), "twitch", rate, 0.6, |_| 0.0, &[0.02], 51)),
+        load(&record_muscle(
+            &m,
+            dir.path(),
+            "tetanus",
+            rate,
+            0.6,
+            |_| 0.0,
+            &train(0.02, 100.0, 30),
+            52,
+        )),
+    ];
+    let c = characterize(&recs, &Options::default()).unwrap();
+    eprintln!("notes: {:?}; rmse {}", c.notes, c.report.rmse_n);
+    assert_eq!(c.stages.last().unwrap().name, "slow_activation", "{:?}", c.notes);
+    assert!(c.notes.iter().any(|n| n.ends_with("; kept")), "{:?}", c.notes);
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    assert!(c.report.estimates.iter().any(|e| e.name == "slow_fraction"));
+    // every fitted parameter, the slow part's included, within 2 SE of the truth
+    for e in &c.report.estimates {
+        let truth = m
+            .activation
+            .get(&e.name)
+            .or_else(|| m.model.params().get(&e.name))
+            .unwrap();
+        let z = (e.value - truth) / e.std_error;
+        eprintln!("{}: {} ± {} (truth {truth}, z {z:.2})", e.name, e.value, e.std_error);
+        assert!(z.abs() <= 2.0, "{}: {} ± {}", e.name, e.value, e.std_error);
+    }
+    // the residual is the noise
+    assert!((c.report.rmse_n / NOISE_N - 1.0).abs() < 0.1, "rmse {}", c.report.rmse_n);
+    // the muscle file carries it: its activation predicts the recordings to the noise
+    for r in &recs {
+        let p = predict(&c.muscle, r).unwrap();
+        assert!(p.rmse < 1.1 * NOISE_N, "{}: {}", p.file, p.rmse);
+    }
 }
 
 #[test]
@@ -243,6 +317,82 @@ fn isometric_recordings_at_two_lengths_determine_the_length_offset() {
     assert!(z.abs() <= 2.0, "offset {} ± {}", e.value, e.std_error);
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
     assert!(!c.assumed.iter().any(|a| a.name == "length_offset_mm"));
+}
+
+#[test]
+fn isometric_tetani_at_four_lengths_determine_the_force_length_width() {
+    // the truth's force-length curve is 25 % wider than the preset's (fl_omega 1.575 against
+    // 1.26): tetani at four lengths across the peak recover it; a twitch and a work loop give
+    // the activation and v_max their own information
+    let mut m = truth();
+    let mut p = *m.model.params();
+    p.fl_omega = 1.25 * presets::cat_soleus().fl_omega;
+    m.model = TwoElement::new(p).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let rate = EXAMPLE_RATE_HZ;
+    let mut recs = Vec::new();
+    for (i, l) in [-6.0, -2.0, 2.0, 6.0].into_iter().enumerate() {
+        recs.push(load(&record_muscle(
+            &m,
+            dir.path(),
+            &format!("tetanus-{i}"),
+            rate,
+            0.4,
+            move |_| l,
+            &train(0.02, 200.0, 40),
+            40 + i as u64,
+        )));
+    }
+    recs.push(load(&record_muscle(
+        &m,
+        dir.path(),
+        "twitch",
+        rate,
+        0.3,
+        |_| -2.0,
+        &[0.02],
+        45,
+    )));
+    let mut stim = Vec::new();
+    for c in 0..3 {
+        stim.extend(train(0.05 + 0.2 * c as f64 + 0.01, 300.0, 4));
+    }
+    recs.push(load(&record_muscle(
+        &m,
+        dir.path(),
+        "loop",
+        rate,
+        0.65,
+        |t| (2.0 * PI * 5.0 * t).sin(),
+        &stim,
+        46,
+    )));
+    let c = characterize(&recs, &Options::default()).unwrap();
+    assert!(
+        c.stages.iter().any(|s| s.name == "force_length"),
+        "{:?}",
+        c.stages.iter().map(|s| s.name).collect::<Vec<_>>()
+    );
+    let e = c
+        .report
+        .estimates
+        .iter()
+        .find(|e| e.name == "fl_omega")
+        .expect("the width is fitted");
+    let z = (e.value - p.fl_omega) / e.std_error;
+    println!("fl_omega {} ± {} (truth {}, z {z:.2})", e.value, e.std_error, p.fl_omega);
+    assert!(z.abs() <= 2.0, "fl_omega {} ± {}", e.value, e.std_error);
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    assert!(!c.assumed.iter().any(|a| a.name == "fl_omega"));
+    // two lengths do not determine it: it stays assumed, with what would determine it
+    let two: Vec<MuscleRecording> = vec![recs[1].clone(), recs[2].clone(), recs[4].clone()];
+    let c2 = characterize(&two, &Options::default()).unwrap();
+    let a = c2
+        .assumed
+        .iter()
+        .find(|a| a.name == "fl_omega")
+        .expect("assumed");
+    assert!(a.determined_by.contains("several lengths"), "{}", a.determined_by);
 }
 
 #[test]
