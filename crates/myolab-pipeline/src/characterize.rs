@@ -12,6 +12,7 @@
 //! | force_length | the isometric recordings, when at three or more lengths over at least 0.2 l_opt | `fl_omega`, `f_max_n`; `length_offset_mm` as above |
 //! | force_velocity | work loops, ramps (stimulated, moving) | `v_max_lopt_per_s`, `fv_curvature`; with no isometric recording also the activation stage's |
 //! | joint | all | every parameter freed above |
+//! | slow_activation | the last stage's, when a tetanus is among them | the last stage's and `slow_fraction`, `tau_slow_s`; kept only when BIC falls by more than 10 with no fit problem ([`Options::slow_activation`]) |
 //!
 //! Each stage starts from the previous one's values; the joint fit is the answer, and its
 //! standard errors and correlations are the report. Everything not freed stays at the
