@@ -577,6 +577,11 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
             stages.push(stage_report("slow_activation", rs, &f, &tried.0));
             last = Some(tried);
         }
+    } else {
+        notes.push(
+            "slow activation component not tested: no tetanus among the recordings (its relaxation is what determines it)"
+                .into(),
+        );
     }
     let (fitted, problem) = last.expect("at least one stage ran");
     for d in determined.values_mut() {

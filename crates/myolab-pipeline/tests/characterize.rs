@@ -438,6 +438,12 @@ fn fitted_on_one_work_loop_it_predicts_loops_of_other_pulse_counts_within_the_no
     for e in &c.report.estimates {
         eprintln!("{}: {} ± {}", e.name, e.value, e.std_error);
     }
+    // no tetanus: the slow activation component is not tested, and the note says why
+    assert!(
+        c.notes.iter().any(|n| n.contains("not tested: no tetanus")),
+        "{:?}",
+        c.notes
+    );
     for (pulses, seed) in [(2, 6), (6, 7)] {
         let held_out = load(&work_loop(dir.path(), RATE_HZ, pulses, seed));
         let p = predict(&c.muscle, &held_out).unwrap();
