@@ -79,7 +79,9 @@ fn characterize_then_predict_held_out_loops_from_their_own_stimulus() {
     // component, left out; the note says so, in the JSON and the muscle file
     let notes = c["notes"].as_array().unwrap();
     assert!(
-        notes.iter().any(|n| n.as_str().unwrap().ends_with("not kept")),
+        notes
+            .iter()
+            .any(|n| n.as_str().unwrap().ends_with("not kept")),
         "{notes:?}"
     );
     assert!(text.contains("slow activation component tested"));

@@ -402,8 +402,8 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
     let offset_free = opts.length_offset_mm.is_none() && spread > 0.05 * base.l_opt_mm;
     // three or more lengths, over at least a fifth of l_opt, determine the force-length
     // width as well (two fix only a position on the curve)
-    let fl_free = distinct_lengths(&lengths, 0.02 * base.l_opt_mm) >= 3
-        && spread >= 0.2 * base.l_opt_mm;
+    let fl_free =
+        distinct_lengths(&lengths, 0.02 * base.l_opt_mm) >= 3 && spread >= 0.2 * base.l_opt_mm;
 
     let act_names: Vec<&str> = activation.names().to_vec();
     let mut stages = Vec::new();
@@ -557,7 +557,12 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
     } else if recs.iter().any(|r| r.kind == Kind::Tetanus) {
         let (rs, free) = &last_stage;
         let current = last.as_ref().expect("at least one stage ran");
-        tell(opts, "slow_activation", rs.len(), free.len() + SLOW_FREE.len());
+        tell(
+            opts,
+            "slow_activation",
+            rs.len(),
+            free.len() + SLOW_FREE.len(),
+        );
         let (kept, note) =
             try_slow_component((&params, offset, &activation), rs, free, lm, current)?;
         notes.push(note);

@@ -70,7 +70,9 @@ fn integrate_with<const N: usize, M: MuscleModel<N>>(
     let c = |table: &'static str| move |e: ParamError| param_to_config(table, e);
     match cfg {
         IntegratorCfg::Rk4 { step_s } => go(m, Rk4::new(*step_s).map_err(c("integrator"))?, proto),
-        IntegratorCfg::Heun { step_s } => go(m, Heun::new(*step_s).map_err(c("integrator"))?, proto),
+        IntegratorCfg::Heun { step_s } => {
+            go(m, Heun::new(*step_s).map_err(c("integrator"))?, proto)
+        }
         IntegratorCfg::DormandPrince(a) => {
             let i = DormandPrince::new(a.rtol, a.atol, a.max_step_or(proto));
             let i = i.and_then(|i| match a.max_steps {

@@ -49,7 +49,16 @@ fn record(
     stimuli: &[f64],
     seed: u64,
 ) -> std::path::PathBuf {
-    record_muscle(&truth(), dir, name, rate_hz, duration_s, length, stimuli, seed)
+    record_muscle(
+        &truth(),
+        dir,
+        name,
+        rate_hz,
+        duration_s,
+        length,
+        stimuli,
+        seed,
+    )
 }
 
 /// [`record`] of the muscle `m`.
@@ -214,7 +223,9 @@ fn a_twitch_a_tetanus_and_a_work_loop_recover_the_muscle_within_two_standard_err
     // the truth has one activation component: the slow one is tested and left out
     eprintln!("notes: {:?}", c.notes);
     assert!(
-        c.notes.iter().any(|n| n.contains("slow activation component") && n.ends_with("not kept")),
+        c.notes
+            .iter()
+            .any(|n| n.contains("slow activation component") && n.ends_with("not kept")),
         "{:?}",
         c.notes
     );
@@ -235,7 +246,16 @@ fn a_slow_activation_component_is_added_when_the_tetanus_relaxation_asks_for_it(
     let dir = tempfile::tempdir().unwrap();
     let rate = EXAMPLE_RATE_HZ;
     let recs = vec![
-        load(&record_muscle(&m, dir.path(), "twitch", rate, 0.6, |_| 0.0, &[0.02], 51)),
+        load(&record_muscle(
+            &m,
+            dir.path(),
+            "twitch",
+            rate,
+            0.6,
+            |_| 0.0,
+            &[0.02],
+            51,
+        )),
         load(&record_muscle(
             &m,
             dir.path(),
@@ -249,8 +269,17 @@ fn a_slow_activation_component_is_added_when_the_tetanus_relaxation_asks_for_it(
     ];
     let c = characterize(&recs, &Options::default()).unwrap();
     eprintln!("notes: {:?}; rmse {}", c.notes, c.report.rmse_n);
-    assert_eq!(c.stages.last().unwrap().name, "slow_activation", "{:?}", c.notes);
-    assert!(c.notes.iter().any(|n| n.ends_with("; kept")), "{:?}", c.notes);
+    assert_eq!(
+        c.stages.last().unwrap().name,
+        "slow_activation",
+        "{:?}",
+        c.notes
+    );
+    assert!(
+        c.notes.iter().any(|n| n.ends_with("; kept")),
+        "{:?}",
+        c.notes
+    );
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
     assert!(c.report.estimates.iter().any(|e| e.name == "slow_fraction"));
     // every fitted parameter, the slow part's included, within 2 SE of the truth
@@ -261,11 +290,18 @@ fn a_slow_activation_component_is_added_when_the_tetanus_relaxation_asks_for_it(
             .or_else(|| m.model.params().get(&e.name))
             .unwrap();
         let z = (e.value - truth) / e.std_error;
-        eprintln!("{}: {} ± {} (truth {truth}, z {z:.2})", e.name, e.value, e.std_error);
+        eprintln!(
+            "{}: {} ± {} (truth {truth}, z {z:.2})",
+            e.name, e.value, e.std_error
+        );
         assert!(z.abs() <= 2.0, "{}: {} ± {}", e.name, e.value, e.std_error);
     }
     // the residual is the noise
-    assert!((c.report.rmse_n / NOISE_N - 1.0).abs() < 0.1, "rmse {}", c.report.rmse_n);
+    assert!(
+        (c.report.rmse_n / NOISE_N - 1.0).abs() < 0.1,
+        "rmse {}",
+        c.report.rmse_n
+    );
     // the muscle file carries it: its activation predicts the recordings to the noise
     for r in &recs {
         let p = predict(&c.muscle, r).unwrap();
@@ -380,7 +416,10 @@ fn isometric_tetani_at_four_lengths_determine_the_force_length_width() {
         .find(|e| e.name == "fl_omega")
         .expect("the width is fitted");
     let z = (e.value - p.fl_omega) / e.std_error;
-    println!("fl_omega {} ± {} (truth {}, z {z:.2})", e.value, e.std_error, p.fl_omega);
+    println!(
+        "fl_omega {} ± {} (truth {}, z {z:.2})",
+        e.value, e.std_error, p.fl_omega
+    );
     assert!(z.abs() <= 2.0, "fl_omega {} ± {}", e.value, e.std_error);
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
     assert!(!c.assumed.iter().any(|a| a.name == "fl_omega"));
@@ -392,7 +431,11 @@ fn isometric_tetani_at_four_lengths_determine_the_force_length_width() {
         .iter()
         .find(|a| a.name == "fl_omega")
         .expect("assumed");
-    assert!(a.determined_by.contains("several lengths"), "{}", a.determined_by);
+    assert!(
+        a.determined_by.contains("several lengths"),
+        "{}",
+        a.determined_by
+    );
 }
 
 #[test]

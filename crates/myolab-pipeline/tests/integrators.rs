@@ -40,7 +40,8 @@ fn rodas3_agrees_with_converged_sdirk2_on_the_isotonic_example() {
 fn rodas3_settings_are_checked_by_key() {
     let e = force_with("kind = \"rodas3\"\nrtol = -1.0").unwrap_err();
     assert!(e.contains("rtol") && e.contains("-1"), "{e}");
-    let e = force_with("kind = \"rodas3\"\nrtol = 1e-12\natol = 1e-15\nmax_steps = 20").unwrap_err();
+    let e =
+        force_with("kind = \"rodas3\"\nrtol = 1e-12\natol = 1e-15\nmax_steps = 20").unwrap_err();
     assert!(e.contains("more than 20 steps"), "{e}");
     let e = force_with("kind = \"rodas3\"\nstep_s = 1e-3").unwrap_err();
     assert!(e.contains("step_s"), "{e}");

@@ -194,7 +194,10 @@ fn rodas3_meets_its_tolerance_adaptively() {
     let (loose, st_loose) = run(1e-5);
     assert!(tight < 1e-6, "error {tight}");
     assert!(loose > 10.0 * tight, "{loose} vs {tight}");
-    assert!(st_tight.steps > 3 * st_loose.steps, "{st_tight:?} {st_loose:?}");
+    assert!(
+        st_tight.steps > 3 * st_loose.steps,
+        "{st_tight:?} {st_loose:?}"
+    );
     // per attempt: f and J together, ∂f/∂t, two more stages (stage 2 reuses f); a
     // rejected attempt reuses the linearisation
     assert_eq!(st_tight.jacobian_evaluations, st_tight.steps);

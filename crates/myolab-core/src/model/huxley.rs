@@ -149,7 +149,10 @@ struct DecayTables {
 impl DecayTables {
     /// The per-step factors of the two `x`-dependent branches at grid offset `offset`.
     fn at_offset(&self, offset: f64) -> (f64, f64) {
-        ((-self.k_mid_dt * offset).exp(), (-self.k_hi_dt * offset).exp())
+        (
+            (-self.k_mid_dt * offset).exp(),
+            (-self.k_hi_dt * offset).exp(),
+        )
     }
 
     /// Cell `i`'s factor, its displacement `x_i + offset` being `x` (the branch tests are
@@ -381,10 +384,9 @@ impl Huxley {
             }
             let (l_mt, v_mt) = length.eval(t);
             // the bond moments in one pass (the same sums, in the same order)
-            let (s0, s1) = n
-                .iter()
-                .zip(&self.x)
-                .fold((0.0, 0.0), |(s0, s1), (n, x)| (s0 + n, s1 + n * (x + offset)));
+            let (s0, s1) = n.iter().zip(&self.x).fold((0.0, 0.0), |(s0, s1), (n, x)| {
+                (s0 + n, s1 + n * (x + offset))
+            });
             let (m0, m1) = (s0 * dx, s1 * dx);
             let f_cb = p.f_max_n * m1 / self.m1_star;
             let (f_pe, k_pe) = self.parallel(l_f);

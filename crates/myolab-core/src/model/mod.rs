@@ -143,12 +143,7 @@ pub(crate) fn bisect(mut lo: f64, mut hi: f64, g: impl Fn(f64) -> f64) -> Option
 /// by [`solve_bracketed`]). It saves computing and checking a bracket where the guess is
 /// good.
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must decline
-pub(crate) fn newton_near(
-    x0: f64,
-    lo: f64,
-    hi: f64,
-    g: impl Fn(f64) -> (f64, f64),
-) -> Option<f64> {
+pub(crate) fn newton_near(x0: f64, lo: f64, hi: f64, g: impl Fn(f64) -> (f64, f64)) -> Option<f64> {
     let mut x = x0;
     for _ in 0..8 {
         if !(x > lo && x < hi) {

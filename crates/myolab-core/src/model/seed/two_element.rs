@@ -6,7 +6,9 @@ use crate::element::force_length::OttenForceLength;
 use crate::element::force_velocity::HillForceVelocity;
 use crate::element::table::{HermiteTable, Tabulable};
 use crate::element::{Elastic, Eval, ForceLength, ForceVelocity, InvertibleForceVelocity};
-use crate::model::{bisect, newton_near, solve_bracketed, Drive, ForceUnit, MuscleModel, ParamInfo};
+use crate::model::{
+    bisect, newton_near, solve_bracketed, Drive, ForceUnit, MuscleModel, ParamInfo,
+};
 use crate::{non_negative, positive, ParamError, SimError};
 use serde::{Deserialize, Serialize};
 
@@ -441,9 +443,7 @@ impl TwoElement {
                 // at `lo` the tendon carries more than any CE (≤ F_FV) plus the PE at `hi` can
                 let target = fv + self.parallel(hi).value + 0.5;
                 let lo = (length_mm - ls * (1.0 + self.se.length_at(target))) / ca;
-                solve_bracketed(lo, hi, g)
-                    .filter(|&l| l > 0.0)
-                    .ok_or(err)?
+                solve_bracketed(lo, hi, g).filter(|&l| l > 0.0).ok_or(err)?
             }
         };
         Ok((l, self.tendon(length_mm - l * ca) * self.params.f_max_n))
@@ -649,7 +649,12 @@ mod tests {
     #[test]
     fn a_steady_state_from_a_guess_is_the_bracketed_root() {
         let m = model();
-        for (act, len, v) in [(1.0, 66.0, 0.0), (0.3, 60.0, -20.0), (0.0, 70.0, 5.0), (0.8, 55.0, 40.0)] {
+        for (act, len, v) in [
+            (1.0, 66.0, 0.0),
+            (0.3, 60.0, -20.0),
+            (0.0, 70.0, 5.0),
+            (0.8, 55.0, 40.0),
+        ] {
             let (l, f) = m.steady_state(act, len, v).unwrap();
             // close, far, outside the bracket, not a number: the same root
             for guess in [l + 1e-4, l - 0.5, l * 1.5, -3.0, 1e9, f64::NAN] {
