@@ -41,7 +41,8 @@ pub fn characterize_cmd(
     length_offset_mm: Option<f64>,
     sel: &Columns,
     plot: Option<&Path>,
-    (accept_poor_fit, slow_activation): (bool, bool),
+    accept_poor_fit: bool,
+    slow_activation: bool,
     json: bool,
 ) -> Result<()> {
     if recordings.is_empty() {

@@ -359,7 +359,8 @@ fn dispatch(cli: Cli) -> Result<()> {
             length_offset_mm,
             &select,
             plot.as_deref(),
-            (accept_poor_fit, !no_slow_activation),
+            accept_poor_fit,
+            !no_slow_activation,
             json,
         ),
         Command::Predict {

@@ -681,7 +681,9 @@ const SLOW_STARTS: [(f64, (f64, f64)); 2] = [(1.0, (0.2, 0.1)), (2.0, (0.1, 0.3)
 /// The slow second activation component (Blümel et al.'s diagnosis of their model's misfit,
 /// `StimulusActivation::with_slow`): where a tetanus shows the relaxation it changes, the
 /// last stage is refitted with it added, and it is kept only when the data clearly ask for
-/// it: the Bayesian information criterion `n·ln(RSS/n) + k·ln(n)` lower by more than 10 and
+/// it: the Bayesian information criterion `n·ln(RSS/n) + k·ln(n)` (Schwarz 1978, Ann Stat
+/// 6:461, for Gaussian residuals; `n` residuals, `k` free parameters) lower by more than 10
+/// (Kass & Raftery 1995's "very strong" evidence) and
 /// no fit problem. The cost has several valleys (the one-component fit has bent F_max, the
 /// active-state width and the time constants to mimic the slow tail, and from there the
 /// second component can settle as a fast one), so the refit runs from the last stage's end

@@ -74,13 +74,14 @@ mod lu_tests {
     use super::Lu;
 
     #[test]
-    fn lu_solves_what_gaussian_elimination_solves() {
+    fn lu_solves_a_system_that_needs_pivoting() {
+        // a zero first pivot; the exact solution (Cramer's rule, det = −27) is (5, 4, 4)/3
         let a = [[0.0, 2.0, 1.0], [3.0, 1.0, -1.0], [1.0, -4.0, 2.0]];
         let b = [4.0, 5.0, -1.0];
         let x = Lu::factor(a).unwrap().solve(&b);
-        let y = super::solve(a, b).unwrap();
+        let exact = [5.0 / 3.0, 4.0 / 3.0, 4.0 / 3.0];
         for i in 0..3 {
-            assert!((x[i] - y[i]).abs() < 1e-14, "{x:?} {y:?}");
+            assert!((x[i] - exact[i]).abs() < 1e-14, "{x:?}");
             let r: f64 = (0..3).map(|j| a[i][j] * x[j]).sum::<f64>() - b[i];
             assert!(r.abs() < 1e-14);
         }
