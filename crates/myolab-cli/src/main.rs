@@ -129,7 +129,8 @@ enum Command {
         #[arg(long, default_value = "first_order")]
         activation: String,
         /// Muscle-tendon length (mm) at the recordings' zero of length (default: the first
-        /// isometric recording's rest length puts the fibre at l_opt).
+        /// isometric recording's length, else a work loop's centre or a stretch's resting
+        /// length, puts the fibre at l_opt).
         #[arg(long)]
         length_offset_mm: Option<f64>,
         #[command(flatten)]

@@ -55,9 +55,10 @@ pub struct Options {
     /// The two-element preset the fit starts from and keeps where the data say nothing.
     pub preset: String,
     pub dynamics: Dynamics,
-    /// Muscle-tendon length (mm) at the recordings' zero of length; `None`: the rest length
-    /// of the first isometric recording (else the first recording) is taken as the length at
-    /// which the fibre is at l_opt with the tendon at its slack length.
+    /// Muscle-tendon length (mm) at the recordings' zero of length; `None`: the length of the
+    /// first isometric recording (else the first recording's reference length: a work loop's
+    /// centre, a stretch's or ramp's resting length) is taken as the length at which the fibre
+    /// is at l_opt with the tendon at its slack length.
     pub length_offset_mm: Option<f64>,
     pub max_iterations: Option<usize>,
     /// Test the slow activation component where a tetanus is among the recordings (the
@@ -428,6 +429,19 @@ fn median_length(r: &MuscleRecording) -> f64 {
     v[v.len() / 2]
 }
 
+/// The recorded length taken as L0 (fibre at l_opt, tendon at its slack length) when the
+/// offset is neither given nor determined: an isometric recording's length; a work loop's
+/// centre (its median); and for a passive stretch or a ramp the length at rest, before the
+/// movement, since those depart from the resting length (their median lies partway along the
+/// movement: on a 6 mm stretch that put the model's rest 3 mm below the slack of its parallel
+/// element, and the passive fit into a degenerate linear spring).
+fn reference_length(r: &MuscleRecording) -> f64 {
+    match r.kind {
+        Kind::Passive | Kind::Ramp => r.rest_length_mm(),
+        Kind::Twitch | Kind::Tetanus | Kind::WorkLoop => median_length(r),
+    }
+}
+
 /// Characterize the muscle of `recs`.
 pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characterization> {
     if recs.is_empty() {
@@ -453,7 +467,7 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
     let reference = isometric.first().copied().unwrap_or(&recs[0]);
     let mut offset = opts
         .length_offset_mm
-        .unwrap_or_else(|| mtu_at_lopt(&base) - median_length(reference));
+        .unwrap_or_else(|| mtu_at_lopt(&base) - reference_length(reference));
     let mut warnings: Vec<String> = Vec::new();
     for r in recs {
         for w in &r.warnings {
@@ -763,7 +777,7 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
             determined_by: if opts.length_offset_mm.is_some() {
                 "given (--length-offset-mm)"
             } else {
-                "assumed: the first isometric recording's rest length puts the fibre at l_opt with the tendon slack; isometric recordings at several lengths determine it"
+                "assumed: the first isometric recording's length (else the first recording's: a work loop's centre, a stretch's resting length) puts the fibre at l_opt with the tendon slack; isometric recordings at several lengths determine it"
             },
         });
     }

@@ -113,6 +113,13 @@ impl MuscleRecording {
         }
     }
 
+    /// Resting length (mm): the mean length over the `rest_samples`, where the baseline force
+    /// is measured too.
+    pub fn rest_length_mm(&self) -> f64 {
+        let rest = &self.length_mm[..self.rest_samples.clamp(1, self.length_mm.len())];
+        rest.iter().sum::<f64>() / rest.len() as f64
+    }
+
     /// Length range (mm).
     pub fn length_range_mm(&self) -> f64 {
         let (lo, hi) = min_max(&self.length_mm);
@@ -733,6 +740,12 @@ mod tests {
         assert_eq!(r.kind, Kind::Ramp);
         // the rest before the first stimulus: 50 samples at 0 N
         assert_eq!((r.rest_samples, r.baseline_n), (50, 0.0));
+        // and its length there: the mean of 0.5·t over t = 0 .. 0.49 s
+        assert!(
+            (r.rest_length_mm() - 0.1225).abs() < 1e-12,
+            "{}",
+            r.rest_length_mm()
+        );
         assert!(r.warnings[0].contains("trials.csv"), "{:?}", r.warnings);
         // without a [stimulus] the recording is passive
         let p = described(dir.path(), "");

@@ -700,35 +700,84 @@ fn a_quick_release_determines_the_series_elasticity() {
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
 }
 
-/// A reproducer of a known failure (docs/characterize.md, "What is not built yet"): from the
-/// data-driven start (0.05, 5) the passive stage converges to a degenerate linear spring
-/// (pe_scale ≈ 1e3, pe_shape ≈ 5e-4, RMSE 0.127 N, six times the noise) although the truth
-/// predicts this recording at the noise (0.0200 N, with RK4 and with SDIRK2).
-#[test]
-#[ignore = "known failure: the passive stage's start leads to a degenerate valley"]
-fn a_passive_stretch_determines_the_parallel_element() {
-    // a muscle with a parallel element (the preset has none): F_PE = F_max·0.03·(exp(6·ε) − 1)
-    // beyond l_opt; a passive stretch of 6 mm at 10 mm/s and a hold, at 2 kHz, and nothing
-    // else. Only the passive stage runs, and it recovers both values
+/// A muscle with a parallel element (the preset has none): F_PE = F_max·0.03·(exp(6·ε) − 1)
+/// beyond l_opt, with the given F_max and v_max and the rest of `truth()`.
+fn with_parallel_element(f_max_n: f64, v_max_lopt_per_s: f64) -> Muscle {
     let mut m = truth();
     let mut p = *m.model.params();
+    p.f_max_n = f_max_n;
+    p.v_max_lopt_per_s = v_max_lopt_per_s;
     p.pe_scale = 0.03;
     p.pe_shape = 6.0;
     m.model = TwoElement::new(p).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let recs = vec![load(&record_muscle(
-        &m,
-        dir.path(),
+    m
+}
+
+/// A passive stretch of 6 mm at 10 mm/s from rest, then a hold, at 2 kHz.
+fn passive_stretch(m: &Muscle, dir: &Path, seed: u64) -> MuscleRecording {
+    load(&record_muscle(
+        m,
+        dir,
         "passive",
         EXAMPLE_RATE_HZ,
         1.0,
         |t: f64| 10.0 * (t - 0.2).clamp(0.0, 0.6),
         &[],
-        91,
-    ))];
+        seed,
+    ))
+}
+
+/// Once a known failure: the length offset was taken from the stretch's median length (3 mm
+/// along it), which put the model's rest 3 mm below the parallel element's slack, and the
+/// passive stage fitted a degenerate linear spring (pe_scale ≈ 1e3, pe_shape ≈ 5e-4, six
+/// times the noise). A stretch departs from rest: its resting length is the reference.
+#[test]
+fn a_passive_stretch_alone_determines_the_parallel_element() {
+    // only the passive stage runs. At zero activation the fibre also carries the capacity
+    // floor's force, F_max·0.01·f_V(v), while it is stretched: with F_max and v_max assumed,
+    // the truth's must be the preset's for the two values to be recovered (the next test
+    // fits F_max from a tetanus)
+    let preset = presets::cat_soleus();
+    let m = with_parallel_element(preset.f_max_n, preset.v_max_lopt_per_s);
+    let dir = tempfile::tempdir().unwrap();
+    let recs = vec![passive_stretch(&m, dir.path(), 91)];
     assert_eq!(recs[0].kind, Kind::Passive);
     let c = characterize(&recs, &Options::default()).unwrap();
-    assert_eq!(c.stages[0].name, "passive");
+    let names: Vec<&str> = c.stages.iter().map(|s| s.name).collect();
+    assert_eq!(names, ["passive"]);
     assert_within_two_se(&c, &[("pe_scale", 0.03), ("pe_shape", 6.0)]);
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    assert!(c.stages[0].rmse_n < 1.1 * NOISE_N, "{}", c.stages[0].rmse_n);
+}
+
+#[test]
+fn a_passive_stretch_and_a_tetanus_determine_the_parallel_element_and_f_max() {
+    // the parallel element is a fraction of F_max: a muscle whose F_max (20 N) is not the
+    // preset's (25 N) needs a tetanus beside the stretch
+    let m = with_parallel_element(20.0, presets::cat_soleus().v_max_lopt_per_s);
+    let dir = tempfile::tempdir().unwrap();
+    let tetanus = record_muscle(
+        &m,
+        dir.path(),
+        "tetanus",
+        RATE_HZ,
+        0.5,
+        |_| 0.0,
+        &train(0.02, 200.0, 60),
+        92,
+    );
+    let recs = vec![passive_stretch(&m, dir.path(), 93), load(&tetanus)];
+    let c = characterize(
+        &recs,
+        &Options {
+            slow_activation: false,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert_within_two_se(
+        &c,
+        &[("pe_scale", 0.03), ("pe_shape", 6.0), ("f_max_n", 20.0)],
+    );
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
 }
