@@ -361,6 +361,7 @@ def characterize(
     invert_position: bool = False,
     slow_activation: bool = True,
     integrator: str = "rk4",
+    given: Optional[Mapping[str, float]] = None,
 ) -> Dict[str, Any]:
     """Characterize a muscle from its own recordings, as ``myolab characterize``
     (docs/characterize.md): each recording recognised (twitch, tetanus, work loop, ramp,
@@ -374,7 +375,9 @@ def characterize(
     :class:`InputError` naming them, unless ``accept_poor_fit``. ``slow_activation=False``
     skips the test of a slow second activation component (``--no-slow-activation``);
     ``integrator="sdirk2"`` simulates the recordings with SDIRK2 at 1 ms instead of RK4 at
-    0.1 ms (``--integrator sdirk2``: about six times faster, for slow movements only)."""
+    0.1 ms (``--integrator sdirk2``: about six times faster, for slow movements only).
+    ``given`` maps parameter names to values the lab supplies (``--given NAME=VALUE``, e.g.
+    ``{"l_opt_mm": 11.0}``): kept, never fitted, listed in ``assumed`` as given."""
     out, text, warnings = _myolab.characterize(
         _paths(recordings),
         _options(None, columns, units, gear_ratio, invert_position),
@@ -384,6 +387,7 @@ def characterize(
         accept_poor_fit,
         slow_activation,
         integrator,
+        [(str(k), float(v)) for k, v in (given or {}).items()],
     )
     _warn(warnings)
     result = json.loads(out)

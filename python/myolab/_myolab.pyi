@@ -79,6 +79,7 @@ def characterize(
     accept_poor_fit: bool = False,
     slow_activation: bool = True,
     integrator: str = "rk4",
+    given: List[Tuple[str, float]] = ...,
 ) -> Tuple[str, str, List[str]]:
     """(`characterize --json` as JSON text, the muscle file's text, warnings)."""
 

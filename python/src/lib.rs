@@ -494,7 +494,7 @@ fn study_run_tasks(
 /// `characterize`: returns (the object `characterize --json` prints, the muscle file's text,
 /// warnings). A poor fit raises unless `accept_poor_fit`.
 #[pyfunction]
-#[pyo3(signature = (recordings, options_json, preset, activation, length_offset_mm=None, accept_poor_fit=false, slow_activation=true, integrator="rk4"))]
+#[pyo3(signature = (recordings, options_json, preset, activation, length_offset_mm=None, accept_poor_fit=false, slow_activation=true, integrator="rk4", given=vec![]))]
 fn characterize(
     py: Python<'_>,
     recordings: Vec<PathBuf>,
@@ -505,6 +505,7 @@ fn characterize(
     accept_poor_fit: bool,
     slow_activation: bool,
     integrator: &str,
+    given: Vec<(String, f64)>,
 ) -> PyResult<(String, String, Vec<String>)> {
     use myolab_pipeline::characterize::{characterize, Dynamics, Options};
     let map = column_map(options_json)?;
@@ -524,6 +525,7 @@ fn characterize(
                     preset,
                     dynamics,
                     length_offset_mm,
+                    given,
                     max_iterations: None,
                     slow_activation,
                     integrator,

@@ -53,3 +53,19 @@ def test_a_single_twitch_is_refused_unless_accepted():
         myolab.characterize(FIT_ON, activation="second_order")
     with pytest.raises(myolab.InputError, match="expected rk4 or sdirk2"):
         myolab.characterize(FIT_ON, integrator="rodas3")
+
+
+def test_given_values_equal_the_cli_and_bad_ones_raise(tmp_path):
+    passive = EX + "herzog/f49.toml"
+    given = {"pe_shape": 5.0, "l_opt_mm": 40.0}
+    cli = cli_json(
+        "characterize", passive, "--integrator", "sdirk2",
+        "--given", "pe_shape=5", "--given", "l_opt_mm=40", "--out", tmp_path / "m.toml",
+    )
+    py = myolab.characterize(passive, integrator="sdirk2", given=given)
+    py.pop("toml")
+    assert without_seconds(py) == without_seconds(cli)
+    assert [e["name"] for e in py["fit"]["estimates"]] == ["pe_scale"]
+    assert {a["name"]: a["value"] for a in py["assumed"] if a["determined_by"] == "given (--given)"} == given
+    with pytest.raises(myolab.InputError, match="unknown parameter `bogus`"):
+        myolab.characterize(passive, integrator="sdirk2", given={"bogus": 1.0})

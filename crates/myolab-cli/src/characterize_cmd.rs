@@ -39,6 +39,7 @@ pub fn characterize_cmd(
     model: &str,
     activation: &str,
     length_offset_mm: Option<f64>,
+    given: &[String],
     sel: &Columns,
     plot: Option<&Path>,
     accept_poor_fit: bool,
@@ -58,6 +59,14 @@ pub fn characterize_cmd(
     let Some(integrator) = muscle::integrator_named(integrator) else {
         bail!("--integrator {integrator}: expected rk4 or sdirk2");
     };
+    let given = given
+        .iter()
+        .map(|kv| {
+            kv.split_once('=')
+                .and_then(|(k, v)| Some((k.trim().to_string(), v.trim().parse::<f64>().ok()?)))
+                .ok_or_else(|| anyhow::anyhow!("--given `{kv}`: expected NAME=VALUE with a number"))
+        })
+        .collect::<Result<Vec<_>>>()?;
     Outputs::new()
         .reads_all("recording", &muscle::input_files(recordings))
         .file("--out", out)
@@ -79,6 +88,7 @@ pub fn characterize_cmd(
             preset: preset.into(),
             dynamics,
             length_offset_mm,
+            given,
             max_iterations: None,
             slow_activation,
             integrator,

@@ -133,6 +133,11 @@ enum Command {
         /// length, puts the fibre at l_opt).
         #[arg(long)]
         length_offset_mm: Option<f64>,
+        /// A value the lab supplies, NAME=VALUE (repeatable): a two-element parameter
+        /// (l_opt_mm, f_max_n, tendon_slack_mm, …) or the activation's (tau_act_s, emd_s, …).
+        /// Kept, never fitted, reported as given.
+        #[arg(long, value_name = "NAME=VALUE")]
+        given: Vec<String>,
         #[command(flatten)]
         select: recordings_cmd::Columns,
         /// Write a figure per recording (recorded and fitted force) into this folder.
@@ -351,6 +356,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             model,
             activation,
             length_offset_mm,
+            given,
             select,
             plot,
             accept_poor_fit,
@@ -364,6 +370,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             &model,
             &activation,
             length_offset_mm,
+            &given,
             &select,
             plot.as_deref(),
             accept_poor_fit,

@@ -274,3 +274,59 @@ fn characterize_does_not_write_over_the_data_a_description_reads() {
     assert!(e.contains("trials.csv"), "{e}");
     assert_eq!(std::fs::read(&data).unwrap(), before);
 }
+
+#[test]
+fn given_values_are_kept_and_bad_ones_refused_before_anything_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let muscle = dir.path().join("muscle.toml");
+    let passive = repo().join("examples/characterize/herzog/f49.toml");
+    let run = |given: &[&str]| {
+        let mut args: Vec<std::ffi::OsString> = vec![
+            "characterize".into(),
+            passive.clone().into(),
+            "--integrator".into(),
+            "sdirk2".into(),
+            "--out".into(),
+            muscle.clone().into(),
+        ];
+        for g in given {
+            args.push("--given".into());
+            args.push(g.into());
+        }
+        output(args)
+    };
+    for (bad, says) in [
+        ("l_opt_mm", "--given `l_opt_mm`: expected NAME=VALUE"),
+        ("l_opt_mm=long", "--given `l_opt_mm=long`"),
+        ("bogus=3", "given: unknown parameter `bogus` = 3"),
+        ("l_opt_mm=0", "l_opt_mm"),
+    ] {
+        let o = run(&[bad]);
+        assert!(!o.status.success(), "{bad}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(says), "{bad}: {e}");
+        assert!(!muscle.exists(), "{bad}");
+    }
+    // the passive trial with its exponent and l_opt given: only pe_scale is fitted
+    let o = run(&["pe_shape=5", "l_opt_mm=40"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&muscle).unwrap();
+    let file: toml::Value = toml::from_str(&text).unwrap();
+    let p = &file["model"]["parameters"];
+    assert_eq!(p["pe_shape"].as_float(), Some(5.0));
+    assert_eq!(p["l_opt_mm"].as_float(), Some(40.0));
+    let given: Vec<&str> = file["characterize"]["assumed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|a| a["determined_by"].as_str() == Some("given (--given)"))
+        .map(|a| a["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(given, ["pe_shape", "l_opt_mm"]);
+    let fitted: Vec<&String> = file["fit"]["estimates"]
+        .as_table()
+        .unwrap()
+        .keys()
+        .collect();
+    assert_eq!(fitted, ["pe_scale"]);
+}

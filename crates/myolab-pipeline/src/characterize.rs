@@ -60,6 +60,11 @@ pub struct Options {
     /// centre, a stretch's or ramp's resting length) is taken as the length at which the fibre
     /// is at l_opt with the tendon at its slack length.
     pub length_offset_mm: Option<f64>,
+    /// Values the lab supplies (measured, or taken from the literature), by name: the
+    /// two-element model's (`l_opt_mm`, `f_max_n`, `tendon_slack_mm`, …) and the
+    /// activation's (`tau_act_s`, `emd_s`, …). They replace the preset's and the data-driven
+    /// start's, are never fitted, and are reported as given.
+    pub given: Vec<(String, f64)>,
     pub max_iterations: Option<usize>,
     /// Test the slow activation component where a tetanus is among the recordings (the
     /// `slow_activation` stage; two more fits of the last stage's size).
@@ -79,6 +84,7 @@ impl Default for Options {
             preset: "cat_soleus".into(),
             dynamics: Dynamics::FirstOrder,
             length_offset_mm: None,
+            given: Vec::new(),
             max_iterations: None,
             slow_activation: true,
             integrator: crate::muscle::DEFAULT_INTEGRATOR,
@@ -400,6 +406,110 @@ fn quickest_step_under_stimulation(r: &MuscleRecording) -> f64 {
     (best - 5.0 * crate::muscle::length_noise_mm(&r.length_mm)).max(0.0)
 }
 
+/// The values a lab supplies ([`Options::given`]), checked: each name known once, each
+/// value one the model's constructors accept.
+struct Given(Vec<(String, f64)>);
+
+impl Given {
+    fn check(given: &[(String, f64)], base: &TwoElementParams) -> Result<Self> {
+        let refuse = |name: &str, m: String| {
+            Error::Config(crate::ConfigError::new(
+                "given",
+                name,
+                format!("given: {m}"),
+            ))
+        };
+        let mut seen: Vec<(String, f64)> = Vec::new();
+        for (name, value) in given {
+            if seen.iter().any(|g| &g.0 == name) {
+                return Err(refuse(name, format!("`{name}` is given twice")));
+            }
+            let activation_names = [
+                "tau_act_s",
+                "tau_deact_s",
+                "tau_s",
+                "pulse_width_s",
+                "emd_s",
+            ];
+            if name == LENGTH_OFFSET {
+                return Err(refuse(
+                    name,
+                    "the length offset has its own option (--length-offset-mm, length_offset_mm)"
+                        .into(),
+                ));
+            }
+            if base.get(name).is_none() && !activation_names.contains(&name.as_str()) {
+                return Err(refuse(
+                    name,
+                    format!(
+                        "unknown parameter `{name}` = {value} (known: {}, {})",
+                        TwoElementParams::NAMES.join(", "),
+                        activation_names.join(", ")
+                    ),
+                ));
+            }
+            if !value.is_finite() {
+                return Err(refuse(
+                    name,
+                    format!("`{name}` = {value} is not a finite number"),
+                ));
+            }
+            seen.push((name.clone(), *value));
+        }
+        let g = Self(seen);
+        let mut p = *base;
+        g.apply(&mut p);
+        TwoElement::new(p).map_err(Self::refused)?;
+        Ok(g)
+    }
+
+    /// A constructor's refusal of a given value, said as the option's.
+    fn refused(e: myolab_core::ParamError) -> Error {
+        Error::Config(crate::ConfigError::new(
+            "given",
+            e.field,
+            format!("given: {e}"),
+        ))
+    }
+
+    fn has(&self, name: &str) -> bool {
+        self.0.iter().any(|g| g.0 == name)
+    }
+
+    /// The given two-element values written into `p`.
+    fn apply(&self, p: &mut TwoElementParams) {
+        for (name, v) in &self.0 {
+            if let Some(x) = p.field_mut(name) {
+                *x = *v;
+            }
+        }
+    }
+
+    /// `a` with the given activation values (one of the other dynamics' is refused).
+    fn activation(&self, mut a: StimulusActivation) -> Result<StimulusActivation> {
+        for (name, v) in &self.0 {
+            if TwoElementParams::NAMES.contains(&name.as_str()) {
+                continue;
+            }
+            if !a.names().contains(&name.as_str()) {
+                return Err(Error::Config(crate::ConfigError::new(
+                    "given",
+                    name,
+                    format!(
+                        "given: `{name}` is not a parameter of this activation (its parameters: {})",
+                        a.names().join(", ")
+                    ),
+                )));
+            }
+            a = a
+                .with(name, *v)
+                .expect("one of its names")
+                .map_err(Self::refused)?;
+        }
+        Ok(a)
+    }
+}
+
 /// A stage to run: its name, recordings and free parameters.
 type StagePlan<'a> = (&'static str, Vec<&'a MuscleRecording>, Vec<(String, Bound)>);
 
@@ -448,11 +558,14 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
         return Err(Error::Plan("characterize needs at least one recording"));
     }
     let started = std::time::Instant::now();
-    let base = preset(&opts.preset)?;
+    let mut base = preset(&opts.preset)?;
+    let given = Given::check(&opts.given, &base)?;
+    given.apply(&mut base);
     let s = start(recs, &base);
     let mut params = base;
     params.f_max_n = s.f_max_n;
     params.v_max_lopt_per_s = s.v_max_lopt_per_s;
+    given.apply(&mut params);
     let dynamics = match opts.dynamics {
         Dynamics::FirstOrder => StimulusDynamics::FirstOrder {
             tau_act_s: s.tau_act_s,
@@ -462,7 +575,8 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
             tau_s: (s.tau_act_s * s.tau_deact_s).sqrt(),
         },
     };
-    let mut activation = StimulusActivation::new(dynamics, s.emd_s, s.tau_act_s)?;
+    let mut activation =
+        given.activation(StimulusActivation::new(dynamics, s.emd_s, s.tau_act_s)?)?;
     let isometric: Vec<&MuscleRecording> = recs.iter().filter(|r| r.kind.is_isometric()).collect();
     let reference = isometric.first().copied().unwrap_or(&recs[0]);
     let mut offset = opts
@@ -586,6 +700,16 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
     if plan.is_empty() {
         return Err(Error::Plan(
             "none of the recordings determines anything: characterize needs a stimulated recording (twitch, tetanus, work loop, ramp) or a passive stretch",
+        ));
+    }
+    // what the lab gave is not fitted: a stage left with nothing to free is not run
+    for (_, _, free) in plan.iter_mut() {
+        free.retain(|(n, _)| !given.has(n));
+    }
+    plan.retain(|p| !p.2.is_empty());
+    if plan.is_empty() {
+        return Err(Error::Plan(
+            "every parameter these recordings determine is given: there is nothing to fit",
         ));
     }
 
@@ -762,13 +886,20 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
         "pe_scale",
         "pe_shape",
     ] {
-        if !report.estimates.iter().any(|e| e.name == name) {
+        if !report.estimates.iter().any(|e| e.name == name) && !given.has(name) {
             assumed.push(Assumed {
                 name: name.into(),
                 value: params.get(name).expect("a two-element name"),
                 determined_by: determined_by(name),
             });
         }
+    }
+    for (name, value) in &given.0 {
+        assumed.push(Assumed {
+            name: name.clone(),
+            value: *value,
+            determined_by: "given (--given)",
+        });
     }
     if !report.estimates.iter().any(|e| e.name == LENGTH_OFFSET) {
         assumed.push(Assumed {

@@ -781,3 +781,55 @@ fn a_passive_stretch_and_a_tetanus_determine_the_parallel_element_and_f_max() {
     );
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
 }
+
+#[test]
+fn given_values_are_kept_not_fitted_and_reported_as_given() {
+    // the passive stretch of the test above with the exponent supplied: only pe_scale is
+    // fitted, and the exponent is listed as given at its value
+    let preset = presets::cat_soleus();
+    let m = with_parallel_element(preset.f_max_n, preset.v_max_lopt_per_s);
+    let dir = tempfile::tempdir().unwrap();
+    let recs = vec![passive_stretch(&m, dir.path(), 91)];
+    let given = |g: &[(&str, f64)]| Options {
+        given: g.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+        ..Options::default()
+    };
+    let c = characterize(&recs, &given(&[("pe_shape", 6.0)])).unwrap();
+    let names: Vec<&str> = c.report.estimates.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, ["pe_scale"]);
+    // with the exponent fixed, pe_scale's standard error (0.07 %) is below the error the
+    // resting baseline carries into it (the mean of 200 noisy samples: 0.0014 N against a
+    // passive force of about 0.5 N, some 0.3 %), which the standard error does not include
+    let e = &c.report.estimates[0];
+    assert!(
+        (e.value / 0.03 - 1.0).abs() < 5e-3,
+        "{} ± {}",
+        e.value,
+        e.std_error
+    );
+    let a = c.assumed.iter().find(|a| a.name == "pe_shape").unwrap();
+    assert_eq!((a.value, a.determined_by), (6.0, "given (--given)"));
+    assert_eq!(c.muscle.model.params().pe_shape, 6.0);
+    // a wrong given value biases what is fitted: the standard error does not show it
+    let c = characterize(&recs, &given(&[("pe_shape", 5.0)])).unwrap();
+    assert!(
+        c.report.estimates[0].value > 0.035,
+        "{:?}",
+        c.report.estimates
+    );
+
+    // refusals name the key and the value
+    let err = |g: &[(&str, f64)]| characterize(&recs, &given(g)).unwrap_err().to_string();
+    let e = err(&[("l_opt", 11.0)]);
+    assert!(e.contains("`l_opt` = 11") && e.contains("l_opt_mm"), "{e}");
+    let e = err(&[("l_opt_mm", -1.0)]);
+    assert!(e.contains("l_opt_mm") && e.contains("-1"), "{e}");
+    let e = err(&[("pe_shape", 6.0), ("pe_shape", 5.0)]);
+    assert!(e.contains("given twice"), "{e}");
+    let e = err(&[("tau_s", 0.05)]);
+    assert!(e.contains("tau_s") && e.contains("tau_act_s"), "{e}");
+    let e = err(&[("length_offset_mm", 60.0)]);
+    assert!(e.contains("--length-offset-mm"), "{e}");
+    let e = err(&[("pe_shape", 6.0), ("pe_scale", 0.03)]);
+    assert!(e.contains("nothing to fit"), "{e}");
+}
