@@ -97,6 +97,8 @@ pub struct TraceWindow {
     /// mean over the window's first `n` samples, against `forces_n`, which the caller gives
     /// as force minus the recording's mean over the same samples. For muscles whose passive
     /// force the model does not carry (a lever's preload); 0 compares absolute forces.
+    /// The recording's mean is an estimate: its error (noise / √n) is carried into the
+    /// standard errors ([`Residuals::estimated_offsets`]).
     pub rest_samples: usize,
 }
 
@@ -243,6 +245,21 @@ impl Residuals for HillFit {
     fn n_residuals(&self) -> usize {
         self.steady.iter().map(|w| w.forces_n.len()).sum::<usize>()
             + self.trace.iter().map(|w| w.forces_n.len()).sum::<usize>()
+    }
+
+    /// Each trace window compared above rest: its force data are the recording's minus
+    /// the mean of its first `rest_samples`.
+    fn estimated_offsets(&self) -> Vec<(std::ops::Range<usize>, usize)> {
+        let mut start: usize = self.steady.iter().map(|w| w.forces_n.len()).sum();
+        let mut runs = Vec::new();
+        for w in &self.trace {
+            let end = start + w.forces_n.len();
+            if w.rest_samples > 0 {
+                runs.push((start..end, w.rest_samples.min(w.forces_n.len())));
+            }
+            start = end;
+        }
+        runs
     }
 
     fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String> {

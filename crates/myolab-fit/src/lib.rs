@@ -8,7 +8,13 @@
 //! - **Marquardt's scaled damping** `(JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀr`, λ divided by 3 after an
 //!   accepted step and multiplied by 4 after a rejected one;
 //! - **uncertainty** at the solution in the original parameters: covariance
-//!   `s²·(J_pᵀJ_p)⁻¹` with `s² = Σr²/(m − n)`, standard errors and the correlation matrix.
+//!   `s²·(J_pᵀJ_p)⁻¹` with `s² = Σr²/(m − n)`, standard errors and the correlation matrix;
+//!   where runs of residuals had an estimated offset subtracted from their data (a resting
+//!   baseline, [`Residuals::estimated_offsets`]), that offset's error too:
+//!   `s²·[(JᵀJ)⁻¹ + Σ_g c_g c_gᵀ / n_g]`, `c_g = (JᵀJ)⁻¹ Σ_{i∈g} J_i`, for an offset that is
+//!   the mean of `n_g` samples (the delta method, exact for a linear model when the model's
+//!   own residuals over those samples sum to zero in every direction, as a model compared
+//!   "above its own rest" does).
 //!
 //! The Jacobian is a forward difference unless the problem supplies one. The same algorithm
 //! as Octave's `leasqr`, which Blümel et al. (2012) used, in its standard form (Marquardt
@@ -29,6 +35,14 @@ pub trait Residuals {
     fn n_residuals(&self) -> usize;
     /// Fill `r` (length `n_residuals`) at parameters `p`.
     fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String>;
+    /// Runs of residuals whose data had one estimated offset subtracted (a recording's
+    /// resting baseline, the mean of its first samples), each with the number of samples
+    /// that offset is the mean of. The offsets' errors move every residual of a run together,
+    /// which the noise-only covariance does not see: with few rest samples and many others
+    /// they dominate the standard errors of what sets force levels. Default: none.
+    fn estimated_offsets(&self) -> Vec<(std::ops::Range<usize>, usize)> {
+        Vec::new()
+    }
 }
 
 /// Bounds of one parameter.
@@ -294,7 +308,8 @@ pub fn levenberg_marquardt<P: Residuals + ?Sized>(
         }
     }
     let (p, _) = sys.external(&q);
-    let (std_errors, correlation) = uncertainty(&sys, &p, &r, m, cost, opts.fd_step);
+    let offsets = problem.estimated_offsets();
+    let (std_errors, correlation) = uncertainty(&sys, &p, &r, (m, cost), &offsets, opts.fd_step);
     Ok(Fit {
         params: p,
         std_errors,
@@ -311,8 +326,8 @@ fn uncertainty<P: Residuals + ?Sized>(
     sys: &Internal<'_, P>,
     p: &[f64],
     r: &[f64],
-    m: usize,
-    cost: f64,
+    (m, cost): (usize, f64),
+    offsets: &[(std::ops::Range<usize>, usize)],
     h: f64,
 ) -> (Vec<f64>, Vec<Vec<f64>>) {
     let n = p.len();
@@ -347,7 +362,31 @@ fn uncertainty<P: Residuals + ?Sized>(
             }
         }
     }
-    let Some(inv) = invert(a) else { return nan };
+    let Some(mut inv) = invert(a) else {
+        return nan;
+    };
+    // each estimated offset δ_g (variance s²/n_g) shifts the solution by c_g·δ_g
+    let mut added = Vec::with_capacity(offsets.len());
+    for (run, n_g) in offsets {
+        if *n_g == 0 || run.end > m {
+            continue;
+        }
+        let sum: Vec<f64> = kept
+            .iter()
+            .map(|&k| run.clone().map(|i| jp[i * n + k]).sum())
+            .collect();
+        let c: Vec<f64> = (0..nk)
+            .map(|kk| (0..nk).map(|ll| inv[kk][ll] * sum[ll]).sum())
+            .collect();
+        added.push((c, *n_g as f64));
+    }
+    for (c, n_g) in &added {
+        for kk in 0..nk {
+            for ll in 0..nk {
+                inv[kk][ll] += c[kk] * c[ll] / n_g;
+            }
+        }
+    }
     let s2 = if m > n {
         cost / (m - n) as f64
     } else {
@@ -407,6 +446,117 @@ fn invert(a: Vec<Vec<f64>>) -> Option<Vec<Vec<f64>>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two recordings of `F = a·x + b·x²` (x from 0 to 1) compared above rest: each
+    /// recording's data minus the mean of its first `REST` samples, the model minus its own
+    /// mean there. The rest lies where the model is not zero, so the baseline's error moves
+    /// the estimates.
+    struct AboveRest {
+        data: Vec<Vec<f64>>,
+        x: Vec<f64>,
+    }
+    const REST: usize = 10;
+
+    impl AboveRest {
+        fn model(&self, p: &[f64], k: usize) -> Vec<f64> {
+            // the second recording at twice the scale: the two offsets act differently
+            let scale = 1.0 + k as f64;
+            let f: Vec<f64> = self
+                .x
+                .iter()
+                .map(|x| scale * (p[0] * x + p[1] * x * x))
+                .collect();
+            let rest = f[..REST].iter().sum::<f64>() / REST as f64;
+            f.iter().map(|v| v - rest).collect()
+        }
+    }
+
+    impl Residuals for AboveRest {
+        fn n_residuals(&self) -> usize {
+            2 * self.x.len()
+        }
+        fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String> {
+            let n = self.x.len();
+            for k in 0..2 {
+                for (i, (m, d)) in self.model(p, k).iter().zip(&self.data[k]).enumerate() {
+                    r[k * n + i] = m - d;
+                }
+            }
+            Ok(())
+        }
+        fn estimated_offsets(&self) -> Vec<(std::ops::Range<usize>, usize)> {
+            let n = self.x.len();
+            vec![(0..n, REST), (n..2 * n, REST)]
+        }
+    }
+
+    #[test]
+    fn standard_errors_carry_the_error_of_an_estimated_baseline() {
+        // Monte Carlo: 400 noisy data sets, the spread of the estimates against the reported
+        // standard errors, with the baselines' error (as fitted) and without (as before)
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let n = 200;
+        let x: Vec<f64> = (0..n).map(|i| 0.3 + i as f64 / n as f64).collect();
+        let truth = [2.0, -1.0];
+        let noise = Normal::new(0.0, 0.05).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let (mut est, mut se) = (vec![Vec::new(), Vec::new()], vec![0.0; 2]);
+        let mut se_noise_only = [0.0; 2];
+        let draws = 400;
+        for _ in 0..draws {
+            let mut data = Vec::new();
+            for k in 0..2 {
+                let scale = 1.0 + k as f64;
+                let raw: Vec<f64> = x
+                    .iter()
+                    .map(|x| scale * (truth[0] * x + truth[1] * x * x) + noise.sample(&mut rng))
+                    .collect();
+                let b = raw[..REST].iter().sum::<f64>() / REST as f64;
+                data.push(raw.iter().map(|v| v - b).collect());
+            }
+            let problem = AboveRest { data, x: x.clone() };
+            let fit = levenberg_marquardt(
+                &problem,
+                &[1.0, 0.0],
+                &[Bound::Free, Bound::Free],
+                Options::default(),
+            )
+            .unwrap();
+            let sys = Internal {
+                problem: &problem,
+                bounds: &[Bound::Free, Bound::Free],
+            };
+            let mut r = vec![0.0; 2 * n];
+            problem.residuals(&fit.params, &mut r).unwrap();
+            let (se0, _) = uncertainty(&sys, &fit.params, &r, (2 * n, fit.sum_squares), &[], 1e-7);
+            for k in 0..2 {
+                est[k].push(fit.params[k]);
+                se[k] += fit.std_errors[k] / draws as f64;
+                se_noise_only[k] += se0[k] / draws as f64;
+            }
+        }
+        for k in 0..2 {
+            let mean = est[k].iter().sum::<f64>() / draws as f64;
+            let sd = (est[k].iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (draws - 1) as f64)
+                .sqrt();
+            // the SD of a sample SD of 400 is about 3.5 % of it
+            assert!(
+                (se[k] / sd - 1.0).abs() < 0.12,
+                "p{k}: SE {} against SD {sd}",
+                se[k]
+            );
+            assert!(
+                se_noise_only[k] < 0.8 * sd,
+                "p{k}: noise-only SE {} against SD {sd}",
+                se_noise_only[k]
+            );
+            println!(
+                "p{k}: SD {sd:.5}, SE {:.5}, noise-only SE {:.5}",
+                se[k], se_noise_only[k]
+            );
+        }
+    }
 
     #[test]
     fn reparametrisation_round_trips() {

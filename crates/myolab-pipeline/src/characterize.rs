@@ -9,7 +9,7 @@
 //! |---|---|---|
 //! | passive | passive stretches (no stimulus, moving) | `pe_scale`, `pe_shape` |
 //! | activation | twitches, tetani (isometric) | `f_max_n`, activation (`tau_act_s`, `tau_deact_s` or `tau_s`, `pulse_width_s`, `emd_s`); `length_offset_mm` when the isometric recordings sit at two or more lengths |
-//! | force_length | the isometric recordings, when at three or more lengths over at least 0.2 l_opt | `fl_omega`, `f_max_n`; `length_offset_mm` as above |
+//! | force_length | the isometric recordings, when at three or more lengths over at least 0.2 l_opt | `fl_omega`, `f_max_n`; `fl_beta`, `fl_rho` with five or more lengths over at least 0.3 l_opt; `length_offset_mm` as above |
 //! | series_elasticity | quick releases or stretches (under stimulation, more than 0.01 l_opt within 5 ms and faster than half the preset's v_max), with the isometric recordings | `tendon_strain_at_fmax` |
 //! | force_velocity | work loops, ramps (stimulated, moving) | `v_max_lopt_per_s`, `fv_curvature` where one shortens under stimulation (by more than 0.01 l_opt), else the lengthening branch's `fv_f_ecc`, `fv_ecc_slope_ratio` (active stretches only); with no isometric recording also the activation stage's |
 //! | joint | all | every parameter freed above |
@@ -510,6 +510,10 @@ impl Given {
     }
 }
 
+/// Distinct isometric lengths (2 % of l_opt apart, over at least 0.3 l_opt) from which the
+/// force-length stage fits Otten's shape exponents β and ρ as well as the width.
+const FL_SHAPE_LENGTHS: usize = 5;
+
 /// A stage to run: its name, recordings and free parameters.
 type StagePlan<'a> = (&'static str, Vec<&'a MuscleRecording>, Vec<(String, Bound)>);
 
@@ -595,8 +599,12 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
     let offset_free = opts.length_offset_mm.is_none() && spread > 0.05 * base.l_opt_mm;
     // three or more lengths, over at least a fifth of l_opt, determine the force-length
     // width as well (two fix only a position on the curve)
-    let fl_free =
-        distinct_lengths(&lengths, 0.02 * base.l_opt_mm) >= 3 && spread >= 0.2 * base.l_opt_mm;
+    let distinct = distinct_lengths(&lengths, 0.02 * base.l_opt_mm);
+    let fl_free = distinct >= 3 && spread >= 0.2 * base.l_opt_mm;
+    // five or more over at least 0.3 l_opt determine the curve's shape too: Otten's
+    // exponents β (its skew, how the ascending limb differs from the descending) and ρ (its
+    // roundness), which three or four lengths leave to the width
+    let fl_shape_free = distinct >= FL_SHAPE_LENGTHS && spread >= 0.3 * base.l_opt_mm;
 
     let act_names: Vec<&str> = activation.names().to_vec();
     let mut stages = Vec::new();
@@ -644,6 +652,11 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
                 ("fl_omega".to_string(), Bound::Positive),
                 ("f_max_n".to_string(), Bound::Positive),
             ];
+            if fl_shape_free {
+                f.push(("fl_beta".into(), Bound::Positive));
+                // ρ ≥ 1 keeps the curve differentiable at its peak (OttenForceLength::new)
+                f.push(("fl_rho".into(), Bound::Interval(1.0, 8.0)));
+            }
             if offset_free {
                 f.push((LENGTH_OFFSET.into(), Bound::Free));
             }
@@ -879,6 +892,8 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
         "tendon_slack_mm",
         "tendon_strain_at_fmax",
         "fl_omega",
+        "fl_beta",
+        "fl_rho",
         "v_max_lopt_per_s",
         "fv_curvature",
         "fv_f_ecc",

@@ -116,12 +116,24 @@ fn train(start: f64, rate: f64, count: usize) -> Vec<f64> {
 /// A work loop: ±1 mm at 5 Hz for three cycles, a burst of `pulses` at 300 Hz 10 ms after
 /// each length maximum (the start of shortening).
 fn work_loop(dir: &Path, rate_hz: f64, pulses: usize, seed: u64) -> std::path::PathBuf {
+    work_loop_of(&truth(), dir, rate_hz, pulses, seed)
+}
+
+/// [`work_loop`] of the muscle `m`.
+fn work_loop_of(
+    m: &Muscle,
+    dir: &Path,
+    rate_hz: f64,
+    pulses: usize,
+    seed: u64,
+) -> std::path::PathBuf {
     let mut stim = Vec::new();
     for c in 0..3 {
         // sin peaks at 0.05 + c·0.2 s
         stim.extend(train(0.05 + 0.2 * c as f64 + 0.01, 300.0, pulses));
     }
-    record(
+    record_muscle(
+        m,
         dir,
         &format!("loop-{pulses}"),
         rate_hz,
@@ -151,6 +163,68 @@ fn assert_within_two_se(
         );
         assert!(z.abs() <= 2.0, "{name} {} ± {}", e.value, e.std_error);
     }
+}
+
+/// χ²'s 95 % points for 0 to 12 degrees of freedom (Abramowitz & Stegun, table 26.8).
+const CHI2_95: [f64; 13] = [
+    f64::NAN,
+    3.841,
+    5.991,
+    7.815,
+    9.488,
+    11.070,
+    12.592,
+    14.067,
+    15.507,
+    16.919,
+    18.307,
+    19.675,
+    21.026,
+];
+
+/// The squared Mahalanobis distance of the named estimates of `c` from their truths, under
+/// the fit's covariance (its standard errors and correlations): for correlated estimates the
+/// joint test, χ² with as many degrees of freedom as names if the fit is right.
+fn mahalanobis_squared(
+    c: &myolab_pipeline::characterize::Characterization,
+    truths: &[(&str, f64)],
+) -> f64 {
+    let r = &c.report;
+    let idx: Vec<usize> = truths
+        .iter()
+        .map(|(n, _)| r.estimates.iter().position(|e| e.name == *n).unwrap())
+        .collect();
+    let k = idx.len();
+    let d: Vec<f64> = idx
+        .iter()
+        .zip(truths)
+        .map(|(&i, (_, t))| (r.estimates[i].value - t) / r.estimates[i].std_error)
+        .collect();
+    // solve R·y = d for the correlation matrix R of the subset (Gaussian elimination)
+    let mut a: Vec<Vec<f64>> = idx
+        .iter()
+        .map(|&i| idx.iter().map(|&j| r.correlation[i][j]).collect())
+        .collect();
+    let mut y = d.clone();
+    for col in 0..k {
+        let piv = (col..k)
+            .max_by(|&p, &q| a[p][col].abs().total_cmp(&a[q][col].abs()))
+            .unwrap();
+        a.swap(col, piv);
+        y.swap(col, piv);
+        for row in col + 1..k {
+            let f = a[row][col] / a[col][col];
+            for j in col..k {
+                a[row][j] -= f * a[col][j];
+            }
+            y[row] -= f * y[col];
+        }
+    }
+    for row in (0..k).rev() {
+        let s: f64 = (row + 1..k).map(|j| a[row][j] * y[j]).sum();
+        y[row] = (y[row] - s) / a[row][row];
+    }
+    d.iter().zip(&y).map(|(a, b)| a * b).sum()
 }
 
 fn load(p: &Path) -> MuscleRecording {
@@ -378,6 +452,95 @@ fn isometric_recordings_at_two_lengths_determine_the_length_offset() {
 }
 
 #[test]
+fn isometric_tetani_at_seven_lengths_determine_the_force_length_shape() {
+    // the truth's force-length curve has other Otten exponents than the preset's (β 1.6
+    // against 2.3: less skewed; ρ 2.2 against 1.62: flatter at the top): tetani at seven
+    // lengths from -9 to +9 mm (±0.24 l_opt) recover the width and both exponents
+    let mut m = truth();
+    let mut p = *m.model.params();
+    p.fl_beta = 1.6;
+    p.fl_rho = 2.2;
+    m.model = TwoElement::new(p).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut recs = Vec::new();
+    for (i, l) in [-9.0, -6.0, -3.0, 0.0, 3.0, 6.0, 9.0]
+        .into_iter()
+        .enumerate()
+    {
+        recs.push(load(&record_muscle(
+            &m,
+            dir.path(),
+            &format!("tetanus-{i}"),
+            EXAMPLE_RATE_HZ,
+            0.4,
+            move |_| l,
+            &train(0.02, 200.0, 40),
+            60 + i as u64,
+        )));
+    }
+    recs.push(load(&work_loop_of(&m, dir.path(), EXAMPLE_RATE_HZ, 4, 67)));
+    let c = characterize(
+        &recs,
+        &Options {
+            slow_activation: false,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    let stage = c.stages.iter().find(|s| s.name == "force_length").unwrap();
+    assert!(
+        stage.parameters.iter().any(|n| n == "fl_rho"),
+        "{:?}",
+        stage.parameters
+    );
+    let shape = [
+        ("fl_omega", p.fl_omega),
+        ("fl_beta", 1.6),
+        ("fl_rho", 2.2),
+        ("length_offset_mm", m.length_offset_mm),
+    ];
+    // the four are strongly correlated (a wider curve with less skew, shifted): they are
+    // tested jointly, as the 2-SE test of one is tested alone. Here β alone sits at z = -2.02
+    // while the four together are at d² = 4.1 against χ²₄'s 95 % point of 9.49
+    let d2 = mahalanobis_squared(&c, &shape);
+    println!(
+        "force-length shape: d² = {d2:.2} (χ²₄ 95 %: {})",
+        CHI2_95[4]
+    );
+    assert!(d2 < CHI2_95[4], "d² = {d2}");
+    let mut all: Vec<(&str, f64)> = shape.to_vec();
+    all.extend([
+        ("f_max_n", 20.0),
+        ("v_max_lopt_per_s", p.v_max_lopt_per_s),
+        ("fv_curvature", p.fv_curvature),
+    ]);
+    for n in m.activation.names() {
+        all.push((n, m.activation.get(n).unwrap()));
+    }
+    assert_eq!(all.len(), c.report.estimates.len());
+    let d2 = mahalanobis_squared(&c, &all);
+    println!(
+        "all {}: d² = {d2:.2} (χ² 95 %: {})",
+        all.len(),
+        CHI2_95[all.len()]
+    );
+    assert!(d2 < CHI2_95[all.len()], "d² = {d2}");
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    // four of those lengths fix the width only: the exponents stay assumed
+    let four: Vec<MuscleRecording> = [0, 2, 4, 6, 7].iter().map(|&k| recs[k].clone()).collect();
+    let c4 = characterize(
+        &four,
+        &Options {
+            slow_activation: false,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert!(c4.assumed.iter().any(|a| a.name == "fl_rho"));
+    assert!(c4.report.estimates.iter().any(|e| e.name == "fl_omega"));
+}
+
+#[test]
 fn isometric_tetani_at_four_lengths_determine_the_force_length_width() {
     // the truth's force-length curve is 25 % wider than the preset's (fl_omega 1.575 against
     // 1.26): tetani at four lengths across the peak recover it; a twitch and a work loop give
@@ -411,20 +574,7 @@ fn isometric_tetani_at_four_lengths_determine_the_force_length_width() {
         &[0.02],
         45,
     )));
-    let mut stim = Vec::new();
-    for c in 0..3 {
-        stim.extend(train(0.05 + 0.2 * c as f64 + 0.01, 300.0, 4));
-    }
-    recs.push(load(&record_muscle(
-        &m,
-        dir.path(),
-        "loop",
-        rate,
-        0.65,
-        |t| (2.0 * PI * 5.0 * t).sin(),
-        &stim,
-        46,
-    )));
+    recs.push(load(&work_loop_of(&m, dir.path(), rate, 4, 46)));
     let c = characterize(&recs, &Options::default()).unwrap();
     assert!(
         c.stages.iter().any(|s| s.name == "force_length"),
@@ -797,16 +947,9 @@ fn given_values_are_kept_not_fitted_and_reported_as_given() {
     let c = characterize(&recs, &given(&[("pe_shape", 6.0)])).unwrap();
     let names: Vec<&str> = c.report.estimates.iter().map(|e| e.name.as_str()).collect();
     assert_eq!(names, ["pe_scale"]);
-    // with the exponent fixed, pe_scale's standard error (0.07 %) is below the error the
-    // resting baseline carries into it (the mean of 200 noisy samples: 0.0014 N against a
-    // passive force of about 0.5 N, some 0.3 %), which the standard error does not include
-    let e = &c.report.estimates[0];
-    assert!(
-        (e.value / 0.03 - 1.0).abs() < 5e-3,
-        "{} ± {}",
-        e.value,
-        e.std_error
-    );
+    // (with the noise-only standard error, 0.07 %, this sat at z = 2.07: the resting
+    // baseline's error, 0.3 % here, was not in it)
+    assert_within_two_se(&c, &[("pe_scale", 0.03)]);
     let a = c.assumed.iter().find(|a| a.name == "pe_shape").unwrap();
     assert_eq!((a.value, a.determined_by), (6.0, "given (--given)"));
     assert_eq!(c.muscle.model.params().pe_shape, 6.0);
