@@ -402,8 +402,9 @@ fn uncertainty<P: Residuals + ?Sized>(
     (se, corr)
 }
 
-/// Gaussian elimination with partial pivoting.
-fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+/// `x` with `A·x = b` for a small dense `A`, by Gaussian elimination with partial pivoting;
+/// `None` when `A` is singular (a zero or non-finite pivot).
+pub fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
     let n = b.len();
     for c in 0..n {
         let piv = (c..n).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))?;

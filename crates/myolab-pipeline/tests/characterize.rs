@@ -194,36 +194,17 @@ fn mahalanobis_squared(
         .iter()
         .map(|(n, _)| r.estimates.iter().position(|e| e.name == *n).unwrap())
         .collect();
-    let k = idx.len();
     let d: Vec<f64> = idx
         .iter()
         .zip(truths)
         .map(|(&i, (_, t))| (r.estimates[i].value - t) / r.estimates[i].std_error)
         .collect();
-    // solve R·y = d for the correlation matrix R of the subset (Gaussian elimination)
-    let mut a: Vec<Vec<f64>> = idx
+    // d·R⁻¹·d for the correlation matrix R of the subset
+    let a: Vec<Vec<f64>> = idx
         .iter()
         .map(|&i| idx.iter().map(|&j| r.correlation[i][j]).collect())
         .collect();
-    let mut y = d.clone();
-    for col in 0..k {
-        let piv = (col..k)
-            .max_by(|&p, &q| a[p][col].abs().total_cmp(&a[q][col].abs()))
-            .unwrap();
-        a.swap(col, piv);
-        y.swap(col, piv);
-        for row in col + 1..k {
-            let f = a[row][col] / a[col][col];
-            for j in col..k {
-                a[row][j] -= f * a[col][j];
-            }
-            y[row] -= f * y[col];
-        }
-    }
-    for row in (0..k).rev() {
-        let s: f64 = (row + 1..k).map(|j| a[row][j] * y[j]).sum();
-        y[row] = (y[row] - s) / a[row][row];
-    }
+    let y = myolab_fit::solve(a, d.clone()).expect("a regular correlation matrix");
     d.iter().zip(&y).map(|(a, b)| a * b).sum()
 }
 
