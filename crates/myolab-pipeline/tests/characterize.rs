@@ -766,6 +766,70 @@ fn active_stretches_alone_determine_the_lengthening_branch_not_the_hill_hyperbol
 }
 
 #[test]
+fn isovelocity_shortening_ramps_determine_the_hill_hyperbola() {
+    // the truth's v_max (6 l_opt/s = 228 mm/s) and a curvature other than the preset's
+    // (0.25 against 0.168): a twitch, a tetanus, and tetani with a 3 mm shortening ramp in
+    // their plateau at 15, 45 and 135 mm/s (0.07 to 0.6 of v_max), at 2 kHz. They shorten
+    // under stimulation, so the force-velocity stage frees v_max and the curvature
+    let mut m = truth();
+    let mut p = *m.model.params();
+    p.fv_curvature = 0.25;
+    m.model = TwoElement::new(p).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let rate = EXAMPLE_RATE_HZ;
+    let tetanus = train(0.1, 200.0, 100);
+    let record = |name: &str, length: Box<dyn Fn(f64) -> f64>, stimuli: &[f64], seed| {
+        load(&record_muscle(
+            &m,
+            dir.path(),
+            name,
+            rate,
+            0.7,
+            length,
+            stimuli,
+            seed,
+        ))
+    };
+    let mut recs = vec![
+        record("twitch", Box::new(|_| 0.0), &[0.1], 81),
+        record("tetanus", Box::new(|_| 0.0), &tetanus, 82),
+    ];
+    for (k, speed) in [15.0, 45.0, 135.0].into_iter().enumerate() {
+        let ramp = 3.0 / speed;
+        recs.push(record(
+            &format!("ramp-{speed}"),
+            Box::new(move |t: f64| -speed * (t - 0.3).clamp(0.0, ramp)),
+            &tetanus,
+            83 + k as u64,
+        ));
+    }
+    assert!(recs[2..].iter().all(|r| r.kind == Kind::Ramp));
+    let c = characterize(
+        &recs,
+        &Options {
+            slow_activation: false,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    let stage = c
+        .stages
+        .iter()
+        .find(|s| s.name == "force_velocity")
+        .unwrap();
+    assert_eq!(stage.parameters, vec!["v_max_lopt_per_s", "fv_curvature"]);
+    assert_within_two_se(
+        &c,
+        &[
+            ("v_max_lopt_per_s", 6.0),
+            ("fv_curvature", 0.25),
+            ("f_max_n", 20.0),
+        ],
+    );
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+}
+
+#[test]
 fn a_quick_release_determines_the_series_elasticity() {
     // a muscle whose tendon stretches 7 % at F_max (the preset assumes 4.6 %): a twitch, a
     // tetanus, and a tetanus with a 1 mm release in 2 ms in its plateau, at 10 kHz. The force
