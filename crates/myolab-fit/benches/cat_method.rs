@@ -107,6 +107,14 @@ fn benches(c: &mut Criterion) {
     g.bench_function("fit_herzog_fl_and_passive_5_params", |b| {
         b.iter(|| problem.run(black_box(Options::default())).unwrap())
     });
+    // as `myolab fit` runs it: the Jacobian's columns on every thread
+    g.bench_function("fit_herzog_fl_and_passive_5_params_all_threads", |b| {
+        b.iter(|| {
+            problem
+                .run(black_box(Options::default().on_all_threads()))
+                .unwrap()
+        })
+    });
     let refs: Vec<Vec<f64>> = ["10", "20", "30"]
         .iter()
         .map(|r| force(&format!("examples/screening/references/ref-{r}hz.csv")))

@@ -31,7 +31,9 @@ use serde::Serialize;
 use thiserror::Error;
 
 /// A least-squares problem: residuals `r(p)` to be driven to zero in the squared sense.
-pub trait Residuals {
+/// `Sync`, so that the Jacobian's columns can be evaluated on several threads
+/// ([`Options::threads`]).
+pub trait Residuals: Sync {
     fn n_residuals(&self) -> usize;
     /// Fill `r` (length `n_residuals`) at parameters `p`.
     fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String>;
@@ -96,6 +98,11 @@ pub struct Options {
     pub xtol: f64,
     /// Relative step of the forward-difference Jacobian.
     pub fd_step: f64,
+    /// Threads that evaluate the Jacobian's columns (each a full evaluation of the
+    /// residuals) side by side: 1 (the default) for a fit that is itself one of many running
+    /// in parallel (the studies' tasks), more for one large fit (characterize). The columns
+    /// are the same whichever thread computes them, so the fit is too.
+    pub threads: usize,
 }
 
 impl Default for Options {
@@ -105,6 +112,18 @@ impl Default for Options {
             ftol: 1e-12,
             xtol: 1e-10,
             fd_step: 1e-7,
+            threads: 1,
+        }
+    }
+}
+
+impl Options {
+    /// These options with the Jacobian evaluated on every thread the machine offers: for
+    /// a single large fit, not for fits that already run side by side.
+    pub fn on_all_threads(self) -> Self {
+        Self {
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            ..self
         }
     }
 }
@@ -164,17 +183,47 @@ impl<P: Residuals + ?Sized> Internal<'_, P> {
     }
     /// Jacobian with respect to the *external* parameters (row-major m × n), by forward
     /// differences in the external parameters.
-    fn jacobian_p(&self, p: &[f64], r0: &[f64], h_rel: f64) -> Option<Vec<f64>> {
+    fn jacobian_p(&self, p: &[f64], r0: &[f64], h_rel: f64, threads: usize) -> Option<Vec<f64>> {
         let (m, n) = (r0.len(), p.len());
-        let mut j = vec![0.0; m * n];
-        let mut r1 = vec![0.0; m];
-        for k in 0..n {
+        // column k: (r(p + h_k e_k) − r(p)) / h_k
+        let column = |k: usize| -> Option<Vec<f64>> {
             let h = h_rel * p[k].abs().max(1e-8);
             let mut pk = p.to_vec();
             pk[k] += h;
+            let mut r1 = vec![0.0; m];
             self.problem.residuals(&pk, &mut r1).ok()?;
-            for i in 0..m {
-                j[i * n + k] = (r1[i] - r0[i]) / h;
+            Some(r1.iter().zip(r0).map(|(a, b)| (a - b) / h).collect())
+        };
+        let threads = threads.clamp(1, n.max(1));
+        let columns: Vec<Option<Vec<f64>>> = if threads == 1 {
+            (0..n).map(column).collect()
+        } else {
+            // thread t takes the columns t, t + threads, …
+            let mut out: Vec<Option<Vec<f64>>> = vec![None; n];
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = (0..threads)
+                    .map(|t| {
+                        let column = &column;
+                        scope.spawn(move || {
+                            (t..n)
+                                .step_by(threads)
+                                .map(|k| (k, column(k)))
+                                .collect::<Vec<_>>()
+                        })
+                    })
+                    .collect();
+                for h in handles {
+                    for (k, c) in h.join().expect("a Jacobian thread panicked") {
+                        out[k] = c;
+                    }
+                }
+            });
+            out
+        };
+        let mut j = vec![0.0; m * n];
+        for (k, c) in columns.into_iter().enumerate() {
+            for (i, v) in c?.into_iter().enumerate() {
+                j[i * n + k] = v;
             }
         }
         j.iter().all(|x| x.is_finite()).then_some(j)
@@ -233,7 +282,7 @@ pub fn levenberg_marquardt<P: Residuals + ?Sized>(
     'outer: while iterations < opts.max_iterations {
         iterations += 1;
         let (p, dpdq) = sys.external(&q);
-        let Some(jp) = sys.jacobian_p(&p, &r, opts.fd_step) else {
+        let Some(jp) = sys.jacobian_p(&p, &r, opts.fd_step, opts.threads) else {
             reason = "Jacobian not finite";
             break;
         };
@@ -309,7 +358,14 @@ pub fn levenberg_marquardt<P: Residuals + ?Sized>(
     }
     let (p, _) = sys.external(&q);
     let offsets = problem.estimated_offsets();
-    let (std_errors, correlation) = uncertainty(&sys, &p, &r, (m, cost), &offsets, opts.fd_step);
+    let (std_errors, correlation) = uncertainty(
+        &sys,
+        &p,
+        &r,
+        (m, cost),
+        &offsets,
+        (opts.fd_step, opts.threads),
+    );
     Ok(Fit {
         params: p,
         std_errors,
@@ -328,11 +384,11 @@ fn uncertainty<P: Residuals + ?Sized>(
     r: &[f64],
     (m, cost): (usize, f64),
     offsets: &[(std::ops::Range<usize>, usize)],
-    h: f64,
+    (h, threads): (f64, usize),
 ) -> (Vec<f64>, Vec<Vec<f64>>) {
     let n = p.len();
     let nan = (vec![f64::NAN; n], vec![vec![f64::NAN; n]; n]);
-    let Some(jp) = sys.jacobian_p(p, r, h) else {
+    let Some(jp) = sys.jacobian_p(p, r, h, threads) else {
         return nan;
     };
     // a parameter whose Jacobian column vanishes does not change the residuals: the data do
@@ -530,7 +586,14 @@ mod tests {
             };
             let mut r = vec![0.0; 2 * n];
             problem.residuals(&fit.params, &mut r).unwrap();
-            let (se0, _) = uncertainty(&sys, &fit.params, &r, (2 * n, fit.sum_squares), &[], 1e-7);
+            let (se0, _) = uncertainty(
+                &sys,
+                &fit.params,
+                &r,
+                (2 * n, fit.sum_squares),
+                &[],
+                (1e-7, 1),
+            );
             for k in 0..2 {
                 est[k].push(fit.params[k]);
                 se[k] += fit.std_errors[k] / draws as f64;
@@ -598,6 +661,45 @@ mod tests {
             "{:?}",
             f.params
         );
+    }
+
+    #[test]
+    fn the_jacobian_on_several_threads_gives_the_same_fit_bit_for_bit() {
+        // three parameters on 1, 2, 3 and 8 threads (more threads than columns: clamped)
+        struct Exp3;
+        impl Residuals for Exp3 {
+            fn n_residuals(&self) -> usize {
+                50
+            }
+            fn residuals(&self, p: &[f64], r: &mut [f64]) -> Result<(), String> {
+                for (i, ri) in r.iter_mut().enumerate() {
+                    let t = i as f64 / 10.0;
+                    let y = 2.0 * (-0.7 * t).exp() + 0.3 + 0.01 * (i as f64 * 1.3).sin();
+                    *ri = p[0] * (-p[1] * t).exp() + p[2] - y;
+                }
+                Ok(())
+            }
+        }
+        let run = |threads| {
+            levenberg_marquardt(
+                &Exp3,
+                &[1.0, 0.2, 0.0],
+                &[Bound::Positive, Bound::Positive, Bound::Free],
+                Options {
+                    threads,
+                    ..Options::default()
+                },
+            )
+            .unwrap()
+        };
+        let one = run(1);
+        assert!(
+            one.converged && (one.params[1] - 0.7).abs() < 0.01,
+            "{one:?}"
+        );
+        for threads in [2, 3, 8] {
+            assert_eq!(run(threads), one, "{threads} threads");
+        }
     }
 
     #[test]

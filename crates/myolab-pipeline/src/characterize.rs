@@ -611,7 +611,9 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
     let mut freed: Vec<(String, Bound)> = Vec::new();
     let mut determined: BTreeMap<String, Vec<String>> = BTreeMap::new();
     let lm = {
-        let mut o = LmOptions::default();
+        // one fit at a time, each Jacobian column a simulation of every recording: the
+        // columns run on all threads
+        let mut o = LmOptions::default().on_all_threads();
         if let Some(n) = opts.max_iterations {
             o.max_iterations = n;
         }

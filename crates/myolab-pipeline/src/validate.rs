@@ -273,7 +273,7 @@ pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitte
         .ok_or(Error::Plan("the plan has no [fit] table"))?;
     let (base, _) = plan::hill_model(&plan.model)?;
     let problem = plan.hill_fit(fit_cfg, *base.params(), data)?;
-    let mut opts = Options::default();
+    let mut opts = Options::default().on_all_threads();
     if let Some(n) = fit_cfg.max_iterations {
         opts.max_iterations = n;
     }
