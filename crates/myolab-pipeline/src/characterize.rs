@@ -710,6 +710,16 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
         if isometric.is_empty() {
             f.extend(act_free.clone());
         }
+        // shortening under stimulation also loads and unloads the series spring while the
+        // fibre moves: with isometric recordings beside them the loops determine the
+        // spring's compliance (tested: a twitch, a tetanus and a loop recover it within
+        // 1 SE). A loop alone determines it too, but its fit then took 25 iterations instead
+        // of 9 for the same cost (RMSE equal to 1e-6) and predicted held-out loops no better
+        // (0.0219 against 0.0214 N), so there it stays assumed. A quick step, where present,
+        // has its own stage for it
+        if shortens && quick.is_empty() && !isometric.is_empty() {
+            f.push(("tendon_strain_at_fmax".into(), Bound::Interval(0.001, 0.3)));
+        }
         plan.push(("force_velocity", dynamic.clone(), f));
     }
     if plan.is_empty() {

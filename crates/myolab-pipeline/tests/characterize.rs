@@ -213,6 +213,53 @@ fn load(p: &Path) -> MuscleRecording {
 }
 
 #[test]
+fn a_work_loop_with_a_twitch_and_a_tetanus_determines_the_series_elasticity() {
+    // a muscle whose tendon stretches 7 % at F_max (the preset assumes 4.6 %), no quick step:
+    // the loop's shortening under stimulation loads and unloads the series spring while the
+    // fibre moves, and the force_velocity stage frees its compliance
+    let mut m = truth();
+    let mut p = *m.model.params();
+    p.tendon_strain_at_fmax = 0.07;
+    m.model = TwoElement::new(p).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = |name: &str, duration: f64, stimuli: &[f64], seed| {
+        load(&record_muscle(
+            &m,
+            dir.path(),
+            name,
+            RATE_HZ,
+            duration,
+            |_| 0.0,
+            stimuli,
+            seed,
+        ))
+    };
+    let recs = vec![
+        rec("twitch", 0.3, &[0.02], 1),
+        rec("tetanus", 0.5, &train(0.02, 200.0, 60), 2),
+        load(&work_loop_of(&m, dir.path(), RATE_HZ, 4, 3)),
+    ];
+    let c = characterize(
+        &recs,
+        &Options {
+            slow_activation: false,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert!(!c.stages.iter().any(|s| s.name == "series_elasticity"));
+    assert_within_two_se(
+        &c,
+        &[
+            ("tendon_strain_at_fmax", 0.07),
+            ("f_max_n", 20.0),
+            ("v_max_lopt_per_s", 6.0),
+        ],
+    );
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+}
+
+#[test]
 fn a_twitch_a_tetanus_and_a_work_loop_recover_the_muscle_within_two_standard_errors() {
     let dir = tempfile::tempdir().unwrap();
     let recs = vec![
@@ -283,6 +330,7 @@ fn a_twitch_a_tetanus_and_a_work_loop_recover_the_muscle_within_two_standard_err
         "emd_s",
         "v_max_lopt_per_s",
         "fv_curvature",
+        "tendon_strain_at_fmax",
     ] {
         assert!(names.contains(&n), "{n} not fitted: {names:?}");
     }
@@ -293,7 +341,7 @@ fn a_twitch_a_tetanus_and_a_work_loop_recover_the_muscle_within_two_standard_err
         c.report.rmse_n
     );
     // what was not fitted is named with what would determine it
-    assert!(c.assumed.iter().any(|a| a.name == "tendon_strain_at_fmax"));
+    assert!(c.assumed.iter().any(|a| a.name == "tendon_slack_mm"));
     assert!(c.assumed.iter().any(|a| a.name == "length_offset_mm"));
     assert_eq!(c.determined_by["v_max_lopt_per_s"].len(), 1);
     assert_eq!(c.stages.last().unwrap().name, "joint");
@@ -494,6 +542,7 @@ fn isometric_tetani_at_seven_lengths_determine_the_force_length_shape() {
         ("f_max_n", 20.0),
         ("v_max_lopt_per_s", p.v_max_lopt_per_s),
         ("fv_curvature", p.fv_curvature),
+        ("tendon_strain_at_fmax", p.tendon_strain_at_fmax),
     ]);
     for n in m.activation.names() {
         all.push((n, m.activation.get(n).unwrap()));
@@ -634,8 +683,10 @@ fn fitted_on_one_work_loop_it_predicts_loops_of_other_pulse_counts_within_the_no
     for e in &c.report.estimates {
         eprintln!("{}: {} ± {}", e.name, e.value, e.std_error);
     }
-    // a work loop is no quick release: the series elasticity stays assumed
+    // a work loop is no quick release, and alone it leaves the series spring assumed
+    // (docs/characterize.md: freeing it cost 2.6 times the iterations for nothing)
     assert!(!c.stages.iter().any(|s| s.name == "series_elasticity"));
+    assert!(c.assumed.iter().any(|a| a.name == "tendon_strain_at_fmax"));
     // no tetanus: the slow activation component is not tested, and the note says why
     assert!(
         c.notes.iter().any(|n| n.contains("not tested: no tetanus")),
@@ -818,12 +869,16 @@ fn isovelocity_shortening_ramps_determine_the_hill_hyperbola() {
         .find(|s| s.name == "force_velocity")
         .unwrap();
     assert_eq!(stage.parameters, vec!["v_max_lopt_per_s", "fv_curvature"]);
+    // the fastest ramp moves 0.68 mm in 5 ms: a quick step, so the series spring has its
+    // own stage
+    assert!(c.stages.iter().any(|s| s.name == "series_elasticity"));
     assert_within_two_se(
         &c,
         &[
             ("v_max_lopt_per_s", 6.0),
             ("fv_curvature", 0.25),
             ("f_max_n", 20.0),
+            ("tendon_strain_at_fmax", p.tendon_strain_at_fmax),
         ],
     );
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
