@@ -11,7 +11,7 @@
 //! | activation | twitches, tetani (isometric) | `f_max_n`, activation (`tau_act_s`, `tau_deact_s` or `tau_s`, `pulse_width_s`, `emd_s`); `length_offset_mm` when the isometric recordings sit at two or more lengths |
 //! | force_length | the isometric recordings, when at three or more lengths over at least 0.2 l_opt | `fl_omega`, `f_max_n`; `fl_beta`, `fl_rho` with five or more lengths over at least 0.3 l_opt; `length_offset_mm` as above |
 //! | series_elasticity | quick releases or stretches (under stimulation, more than 0.01 l_opt within 5 ms and faster than half the preset's v_max), with the isometric recordings | `tendon_strain_at_fmax` |
-//! | force_velocity | work loops, ramps (stimulated, moving) | `v_max_lopt_per_s`, `fv_curvature` where one shortens under stimulation (by more than 0.01 l_opt), else the lengthening branch's `fv_f_ecc`, `fv_ecc_slope_ratio` (active stretches only); with no isometric recording also the activation stage's |
+//! | force_velocity | work loops, ramps (stimulated, moving) | `v_max_lopt_per_s`, `fv_curvature` where one shortens under stimulation (by more than 0.01 l_opt), and `tendon_strain_at_fmax` when isometric recordings are given and no quick step is; else the lengthening branch's `fv_f_ecc`, `fv_ecc_slope_ratio` (active stretches only); with no isometric recording also the activation stage's |
 //! | joint | all | every parameter freed above |
 //! | slow_activation | the last stage's, when a tetanus is among them | the last stage's and `slow_fraction`, `tau_slow_s`; kept only when BIC falls by more than 10 with no fit problem ([`Options::slow_activation`]) |
 //!
