@@ -806,16 +806,9 @@ mod tests {
             TraceIntegrator::Sdirk2 { step_s: 1e-3 }
         );
         // a file without [integration] (written before it existed) is RK4 at 0.1 ms
-        let old: String = text
-            .lines()
-            .filter(|l| {
-                !l.starts_with("[integration]")
-                    && !l.starts_with("method")
-                    && !l.starts_with("step_s")
-            })
-            .map(|l| format!("{l}\n"))
-            .collect();
-        std::fs::write(&p, &old).unwrap();
+        let mut old: toml::Table = toml::from_str(&text).unwrap();
+        assert!(old.remove("integration").is_some());
+        std::fs::write(&p, toml::to_string(&old).unwrap()).unwrap();
         assert_eq!(load_muscle(&p).unwrap().integrator, DEFAULT_INTEGRATOR);
         // refused by value
         std::fs::write(&p, text.replace("step_s = 0.001", "step_s = -1.0")).unwrap();
