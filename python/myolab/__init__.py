@@ -377,7 +377,8 @@ def characterize(
     ``integrator="sdirk2"`` simulates the recordings with SDIRK2 at 1 ms instead of RK4 at
     0.1 ms (``--integrator sdirk2``: about six times faster, for slow movements only).
     ``given`` maps parameter names to values the lab supplies (``--given NAME=VALUE``, e.g.
-    ``{"l_opt_mm": 11.0}``): kept, never fitted, listed in ``assumed`` as given."""
+    ``{"l_opt_mm": 11.0}``): kept, never fitted, listed in ``assumed`` as given (a given
+    ``l_opt_mm`` scales the preset's ``tendon_slack_mm`` with it unless that is given too)."""
     out, text, warnings = _myolab.characterize(
         _paths(recordings),
         _options(None, columns, units, gear_ratio, invert_position),

@@ -135,7 +135,8 @@ enum Command {
         length_offset_mm: Option<f64>,
         /// A value the lab supplies, NAME=VALUE (repeatable): a two-element parameter
         /// (l_opt_mm, f_max_n, tendon_slack_mm, …) or the activation's (tau_act_s, emd_s, …).
-        /// Kept, never fitted, reported as given.
+        /// Kept, never fitted, reported as given; a given l_opt_mm scales the preset's
+        /// tendon_slack_mm with it unless that is given too.
         #[arg(long, value_name = "NAME=VALUE")]
         given: Vec<String>,
         #[command(flatten)]

@@ -10,7 +10,7 @@
 //! | passive | passive stretches (no stimulus, moving) | `pe_scale`, `pe_shape` |
 //! | activation | twitches, tetani (isometric) | `f_max_n`, activation (`tau_act_s`, `tau_deact_s` or `tau_s`, `pulse_width_s`, `emd_s`); `length_offset_mm` when the isometric recordings sit at two or more lengths |
 //! | force_length | the isometric recordings, when at three or more lengths over at least 0.2 l_opt | `fl_omega`, `f_max_n`; `fl_beta`, `fl_rho` with five or more lengths over at least 0.3 l_opt; `length_offset_mm` as above |
-//! | series_elasticity | quick releases or stretches (under stimulation, more than 0.01 l_opt within 5 ms and faster than half the preset's v_max), with the isometric recordings | `tendon_strain_at_fmax` |
+//! | series_elasticity | quick releases or stretches (under stimulation, more than 0.01 l_opt within 5 ms between lengths held 45 ms before and after), with the isometric recordings | `tendon_strain_at_fmax` |
 //! | force_velocity | work loops, ramps (stimulated, moving) | `v_max_lopt_per_s`, `fv_curvature` where one shortens under stimulation (by more than 0.01 l_opt), and `tendon_strain_at_fmax` when isometric recordings are given and no quick step is; else the lengthening branch's `fv_f_ecc`, `fv_ecc_slope_ratio` (active stretches only); with no isometric recording also the activation stage's |
 //! | joint | all | every parameter freed above |
 //! | slow_activation | the last stage's, when a tetanus is among them | the last stage's and `slow_fraction`, `tau_slow_s`; kept only when BIC falls by more than 10 with no fit problem ([`Options::slow_activation`]) |
@@ -63,7 +63,8 @@ pub struct Options {
     /// Values the lab supplies (measured, or taken from the literature), by name: the
     /// two-element model's (`l_opt_mm`, `f_max_n`, `tendon_slack_mm`, …) and the
     /// activation's (`tau_act_s`, `emd_s`, …). They replace the preset's and the data-driven
-    /// start's, are never fitted, and are reported as given.
+    /// start's, are never fitted, and are reported as given. A given `l_opt_mm` scales the
+    /// preset's `tendon_slack_mm` with it unless that is given too.
     pub given: Vec<(String, f64)>,
     pub max_iterations: Option<usize>,
     /// Test the slow activation component where a tetanus is among the recordings (the
@@ -389,11 +390,21 @@ fn excursions_under_stimulation(r: &MuscleRecording) -> (f64, f64) {
 /// The window of a quick length step (s).
 const QUICK_WINDOW_S: f64 = 0.005;
 
-/// The largest length change (mm) within [`QUICK_WINDOW_S`] from a sample while stimulated
-/// ([`stimulated_at`]), less five times the length channel's noise. (A work loop of ±1 mm at
-/// 5 Hz moves 0.16 mm in 5 ms; the cat-soleus preset's threshold is 0.44 mm.)
+/// How long the length must hold after a quick step (s), to within [`QUICK_HOLD_FRACTION`]
+/// of the step.
+const QUICK_HOLD_S: f64 = 0.045;
+const QUICK_HOLD_FRACTION: f64 = 0.25;
+
+/// The largest quick step (mm) while stimulated ([`stimulated_at`]): a length change within
+/// [`QUICK_WINDOW_S`] with the length held for [`QUICK_HOLD_S`] before and after it (within
+/// a quarter of the step), less five times the length channel's noise. The holds are what
+/// tell a step from a fast movement: a work loop of ±0.5 mm at 10 Hz moves 0.16 mm in 5 ms,
+/// a ramp at 135 mm/s 0.68 mm (and its last 5 ms end in a hold, but do not start from one);
+/// a threshold on the speed alone counted the loop of a small muscle, whose l_opt is 10 mm,
+/// as a step.
 fn quickest_step_under_stimulation(r: &MuscleRecording) -> f64 {
     let n = r.time_s.len();
+    let noise = 5.0 * crate::muscle::length_noise_mm(&r.length_mm);
     let mut best = 0.0_f64;
     let mut j = 0;
     for i in (0..n).filter(|&i| stimulated_at(r, i)) {
@@ -401,9 +412,27 @@ fn quickest_step_under_stimulation(r: &MuscleRecording) -> f64 {
         while j + 1 < n && r.time_s[j + 1] - r.time_s[i] <= QUICK_WINDOW_S {
             j += 1;
         }
-        best = best.max((r.length_mm[j] - r.length_mm[i]).abs());
+        let step = (r.length_mm[j] - r.length_mm[i]).abs();
+        if step - noise <= best {
+            continue;
+        }
+        let tol = QUICK_HOLD_FRACTION * step + noise;
+        let held_after = r.time_s[j..]
+            .iter()
+            .zip(&r.length_mm[j..])
+            .take_while(|(t, _)| **t - r.time_s[j] <= QUICK_HOLD_S)
+            .all(|(_, l)| (l - r.length_mm[j]).abs() <= tol);
+        let held_before = r.time_s[..=i]
+            .iter()
+            .zip(&r.length_mm[..=i])
+            .rev()
+            .take_while(|(t, _)| r.time_s[i] - **t <= QUICK_HOLD_S)
+            .all(|(_, l)| (l - r.length_mm[i]).abs() <= tol);
+        if held_after && held_before {
+            best = step - noise;
+        }
     }
-    (best - 5.0 * crate::muscle::length_noise_mm(&r.length_mm)).max(0.0)
+    best.max(0.0)
 }
 
 /// The values a lab supplies ([`Options::given`]), checked: each name known once, each
@@ -457,10 +486,22 @@ impl Given {
             seen.push((name.clone(), *value));
         }
         let g = Self(seen);
-        let mut p = *base;
-        g.apply(&mut p);
-        TwoElement::new(p).map_err(Self::refused)?;
+        TwoElement::new(g.onto(*base)).map_err(Self::refused)?;
         Ok(g)
+    }
+
+    /// The preset made this muscle's: a given l_opt scales the preset's tendon slack length
+    /// with it (unless that is given too), keeping the preset's tendon-to-fibre ratio, as
+    /// OpenSim's scaling keeps the ratio of tendon slack length to optimal fibre length;
+    /// then the given values.
+    fn onto(&self, mut preset: TwoElementParams) -> TwoElementParams {
+        if let Some((_, l)) = self.0.iter().find(|g| g.0 == "l_opt_mm") {
+            if !self.has("tendon_slack_mm") {
+                preset.tendon_slack_mm *= l / preset.l_opt_mm;
+            }
+        }
+        self.apply(&mut preset);
+        preset
     }
 
     /// A constructor's refusal of a given value, said as the option's.
@@ -562,9 +603,9 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
         return Err(Error::Plan("characterize needs at least one recording"));
     }
     let started = std::time::Instant::now();
-    let mut base = preset(&opts.preset)?;
-    let given = Given::check(&opts.given, &base)?;
-    given.apply(&mut base);
+    let preset = preset(&opts.preset)?;
+    let given = Given::check(&opts.given, &preset)?;
+    let base = given.onto(preset);
     let s = start(recs, &base);
     let mut params = base;
     params.f_max_n = s.f_max_n;
@@ -666,10 +707,9 @@ pub fn characterize(recs: &[MuscleRecording], opts: &Options) -> Result<Characte
         }
     }
     // quick length steps under stimulation (releases or stretches of more than 1 % of l_opt
-    // within 5 ms, at more than half the preset's maximum shortening speed) load the series
-    // spring more than the fibre can follow: their force steps determine its compliance
-    let quick_mm =
-        (0.01 * base.l_opt_mm).max(0.5 * base.v_max_lopt_per_s * base.l_opt_mm * QUICK_WINDOW_S);
+    // within 5 ms, then held) load the series spring more than the fibre can follow: their
+    // force steps determine its compliance
+    let quick_mm = 0.01 * base.l_opt_mm;
     let quick: Vec<&MuscleRecording> = dynamic
         .iter()
         .copied()
@@ -1040,6 +1080,8 @@ fn inside(v: f64, b: Bound) -> f64 {
             let margin = 1e-6 * (hi - lo);
             v.clamp(lo + margin, hi - margin)
         }
+        // a positive value that underflowed to 0 (exp of a very negative internal value)
+        Bound::Positive if !(v > 0.0) => 1e-300,
         _ => v,
     }
 }

@@ -74,6 +74,27 @@ fn record_muscle(
     stimuli: &[f64],
     seed: u64,
 ) -> std::path::PathBuf {
+    record_with_noise(
+        m,
+        dir,
+        name,
+        (rate_hz, duration_s),
+        length,
+        stimuli,
+        (NOISE_N, seed),
+    )
+}
+
+/// [`record_muscle`] with force noise of standard deviation `noise_n` (N).
+fn record_with_noise(
+    m: &Muscle,
+    dir: &Path,
+    name: &str,
+    (rate_hz, duration_s): (f64, f64),
+    length: impl Fn(f64) -> f64,
+    stimuli: &[f64],
+    (noise_n, seed): (f64, u64),
+) -> std::path::PathBuf {
     let n = (duration_s * rate_hz).round() as usize + 1;
     let t: Vec<f64> = (0..n).map(|k| k as f64 / rate_hz).collect();
     let l: Vec<f64> = t.iter().map(|&x| length(x)).collect();
@@ -88,7 +109,7 @@ fn record_muscle(
     // the truth integrated 5 times finer than the fit integrates
     let f = force_at_samples(&m.model, &t, &lm, &act, 2e-5).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let noise = Normal::new(0.0, NOISE_N).unwrap();
+    let noise = Normal::new(0.0, noise_n).unwrap();
     let mut s = String::from("time (s),length (mm),force (N),stimulus\n");
     for k in 0..n {
         let stim = if ks.contains(&k) { 1 } else { 0 };
@@ -868,10 +889,13 @@ fn isovelocity_shortening_ramps_determine_the_hill_hyperbola() {
         .iter()
         .find(|s| s.name == "force_velocity")
         .unwrap();
-    assert_eq!(stage.parameters, vec!["v_max_lopt_per_s", "fv_curvature"]);
-    // the fastest ramp moves 0.68 mm in 5 ms: a quick step, so the series spring has its
-    // own stage
-    assert!(c.stages.iter().any(|s| s.name == "series_elasticity"));
+    // the fastest ramp moves 0.68 mm in 5 ms but does not stop there: no quick step, so
+    // beside the isometric recordings the ramps free the series spring's compliance too
+    assert_eq!(
+        stage.parameters,
+        vec!["v_max_lopt_per_s", "fv_curvature", "tendon_strain_at_fmax"]
+    );
+    assert!(!c.stages.iter().any(|s| s.name == "series_elasticity"));
     assert_within_two_se(
         &c,
         &[
@@ -1075,4 +1099,103 @@ fn given_values_are_kept_not_fitted_and_reported_as_given() {
     assert!(e.contains("--length-offset-mm"), "{e}");
     let e = err(&[("pe_shape", 6.0), ("pe_scale", 0.03)]);
     assert!(e.contains("nothing to fit"), "{e}");
+}
+
+#[test]
+fn a_small_fast_muscle_unlike_the_preset_is_characterized_and_predicts_held_out_loops() {
+    // a muscle nothing like cat soleus, as a lab's mouse preparation might be: l_opt 10 mm
+    // (given, as a lab measures it), F_max 0.4 N, v_max 10 l_opt/s, Hill curvature 0.3, a
+    // series spring stretching 0.15 mm at F_max (0.55 % of the preset's 27.3 mm tendon,
+    // which is not given), a fast activation (τ 4 and 12 ms, active state 2 ms, delay 2 ms);
+    // force noise 1 mN. Recorded at 10 kHz: a twitch, a 300 Hz tetanus and work loops of
+    // ±0.5 mm at 10 Hz with bursts of 2, 4 and 6 pulses at 300 Hz starting at each length
+    // maximum. Characterized from the twitch, the tetanus and the 4-pulse loop, it predicts
+    // the 2- and 6-pulse loops within 1.1 times the noise
+    let mut p = presets::cat_soleus();
+    p.l_opt_mm = 10.0;
+    p.f_max_n = 0.4;
+    p.v_max_lopt_per_s = 10.0;
+    p.fv_curvature = 0.3;
+    p.tendon_strain_at_fmax = 0.15 / p.tendon_slack_mm;
+    let m = Muscle {
+        model: TwoElement::new(p).unwrap(),
+        length_offset_mm: p.l_opt_mm * p.pennation_deg.to_radians().cos() + p.tendon_slack_mm,
+        activation: StimulusActivation::new(
+            StimulusDynamics::FirstOrder {
+                tau_act_s: 0.004,
+                tau_deact_s: 0.012,
+            },
+            0.002,
+            0.002,
+        )
+        .unwrap(),
+        integrator: myolab_pipeline::muscle::DEFAULT_INTEGRATOR,
+    };
+    let noise = 0.001;
+    let dir = tempfile::tempdir().unwrap();
+    let rec = |name: &str, length: &dyn Fn(f64) -> f64, stimuli: &[f64], seed| {
+        load(&record_with_noise(
+            &m,
+            dir.path(),
+            name,
+            (RATE_HZ, 0.3),
+            length,
+            stimuli,
+            (noise, seed),
+        ))
+    };
+    let flat = |_: f64| 0.0;
+    // the length peaks at 0.025, 0.125 and 0.225 s (shortening at up to 31 mm/s, 0.3 v_max
+    // follows): each burst starts there
+    let sine = |t: f64| 0.5 * (2.0 * PI * 10.0 * t).sin();
+    let loop_of = |pulses: usize, seed| {
+        let mut stim = Vec::new();
+        for c in 0..3 {
+            stim.extend(train(0.025 + 0.1 * c as f64, 300.0, pulses));
+        }
+        rec(&format!("loop-{pulses}"), &sine, &stim, seed)
+    };
+    let fit_on = vec![
+        rec("twitch", &flat, &[0.02], 101),
+        rec("tetanus", &flat, &train(0.02, 300.0, 45), 102),
+        loop_of(4, 103),
+    ];
+    let c = characterize(
+        &fit_on,
+        &Options {
+            given: vec![("l_opt_mm".into(), 10.0)],
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    // every value the three recordings determine comes back (the series spring as its
+    // stretch at F_max: the preset's tendon slack, scaled with the given l_opt to 7.18 mm,
+    // times the fitted strain)
+    let slack = presets::cat_soleus().tendon_slack_mm * 10.0 / presets::cat_soleus().l_opt_mm;
+    let mut truths = vec![
+        ("f_max_n", 0.4),
+        ("v_max_lopt_per_s", 10.0),
+        ("fv_curvature", 0.3),
+        ("tendon_strain_at_fmax", 0.15 / slack),
+    ];
+    for n in m.activation.names() {
+        truths.push((n, m.activation.get(n).unwrap()));
+    }
+    assert_eq!(truths.len(), c.report.estimates.len());
+    assert_within_two_se(&c, &truths);
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    assert!(
+        c.report.rmse_n < 1.05 * noise,
+        "fit RMSE {} N against the noise {noise}",
+        c.report.rmse_n
+    );
+    for (pulses, seed) in [(2, 104), (6, 105)] {
+        let held_out = loop_of(pulses, seed);
+        let q = predict(&c.muscle, &held_out).unwrap();
+        println!(
+            "{pulses} pulses: RMSE {} N, {} % RMS",
+            q.rmse, q.percent_rms
+        );
+        assert!(q.rmse < 1.1 * noise, "{pulses} pulses: RMSE {} N", q.rmse);
+    }
 }
