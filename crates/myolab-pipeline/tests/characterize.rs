@@ -6,7 +6,7 @@ use myolab_core::activation::{StimulusActivation, StimulusDynamics};
 use myolab_core::model::{presets, TwoElement, TwoElementParams};
 use myolab_fit::hill::force_at_samples;
 use myolab_io::csv_source::ColumnMap;
-use myolab_pipeline::characterize::{characterize, Options};
+use myolab_pipeline::characterize::{characterize, Characterization, Options, Stage};
 use myolab_pipeline::muscle::{predict, read, Kind, Muscle, MuscleRecording};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -166,10 +166,7 @@ fn work_loop_of(
 }
 
 /// Each named estimate of `c`'s fit within two standard errors of its truth.
-fn assert_within_two_se(
-    c: &myolab_pipeline::characterize::Characterization,
-    truths: &[(&str, f64)],
-) {
+fn assert_within_two_se(c: &Characterization, truths: &[(&str, f64)]) {
     for &(name, truth) in truths {
         let e = c
             .report
@@ -206,10 +203,7 @@ const CHI2_95: [f64; 13] = [
 /// The squared Mahalanobis distance of the named estimates of `c` from their truths, under
 /// the fit's covariance (its standard errors and correlations): for correlated estimates the
 /// joint test, χ² with as many degrees of freedom as names if the fit is right.
-fn mahalanobis_squared(
-    c: &myolab_pipeline::characterize::Characterization,
-    truths: &[(&str, f64)],
-) -> f64 {
+fn mahalanobis_squared(c: &Characterization, truths: &[(&str, f64)]) -> f64 {
     let r = &c.report;
     let idx: Vec<usize> = truths
         .iter()
@@ -227,6 +221,26 @@ fn mahalanobis_squared(
         .collect();
     let y = myolab_fit::solve(a, d.clone()).expect("a regular correlation matrix");
     d.iter().zip(&y).map(|(a, b)| a * b).sum()
+}
+
+/// Characterize `recs` without testing the slow activation component (two fits fewer).
+fn characterize_without_slow_test(recs: &[MuscleRecording]) -> Characterization {
+    characterize(
+        recs,
+        &Options {
+            slow_activation: false,
+            ..Options::default()
+        },
+    )
+    .unwrap()
+}
+
+/// The stage `name` of `c`, which must have run.
+fn stage<'a>(c: &'a Characterization, name: &str) -> &'a Stage {
+    c.stages
+        .iter()
+        .find(|s| s.name == name)
+        .unwrap_or_else(|| panic!("no {name} stage"))
 }
 
 fn load(p: &Path) -> MuscleRecording {
@@ -260,14 +274,7 @@ fn a_work_loop_with_a_twitch_and_a_tetanus_determines_the_series_elasticity() {
         rec("tetanus", 0.5, &train(0.02, 200.0, 60), 2),
         load(&work_loop_of(&m, dir.path(), RATE_HZ, 4, 3)),
     ];
-    let c = characterize(
-        &recs,
-        &Options {
-            slow_activation: false,
-            ..Options::default()
-        },
-    )
-    .unwrap();
+    let c = characterize_without_slow_test(&recs);
     assert!(!c.stages.iter().any(|s| s.name == "series_elasticity"));
     assert_within_two_se(
         &c,
@@ -529,15 +536,8 @@ fn isometric_tetani_at_seven_lengths_determine_the_force_length_shape() {
         )));
     }
     recs.push(load(&work_loop_of(&m, dir.path(), EXAMPLE_RATE_HZ, 4, 67)));
-    let c = characterize(
-        &recs,
-        &Options {
-            slow_activation: false,
-            ..Options::default()
-        },
-    )
-    .unwrap();
-    let stage = c.stages.iter().find(|s| s.name == "force_length").unwrap();
+    let c = characterize_without_slow_test(&recs);
+    let stage = stage(&c, "force_length");
     assert!(
         stage.parameters.iter().any(|n| n == "fl_rho"),
         "{:?}",
@@ -579,14 +579,7 @@ fn isometric_tetani_at_seven_lengths_determine_the_force_length_shape() {
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
     // four of those lengths fix the width only: the exponents stay assumed
     let four: Vec<MuscleRecording> = [0, 2, 4, 6, 7].iter().map(|&k| recs[k].clone()).collect();
-    let c4 = characterize(
-        &four,
-        &Options {
-            slow_activation: false,
-            ..Options::default()
-        },
-    )
-    .unwrap();
+    let c4 = characterize_without_slow_test(&four);
     assert!(c4.assumed.iter().any(|a| a.name == "fl_rho"));
     assert!(c4.report.estimates.iter().any(|e| e.name == "fl_omega"));
 }
@@ -815,19 +808,8 @@ fn active_stretches_alone_determine_the_lengthening_branch_not_the_hill_hyperbol
         stretch("fast", 40.0, 74),
     ];
     assert_eq!(recs[2].kind, Kind::Ramp);
-    let c = characterize(
-        &recs,
-        &Options {
-            slow_activation: false,
-            ..Options::default()
-        },
-    )
-    .unwrap();
-    let stage = c
-        .stages
-        .iter()
-        .find(|s| s.name == "force_velocity")
-        .unwrap();
+    let c = characterize_without_slow_test(&recs);
+    let stage = stage(&c, "force_velocity");
     assert_eq!(stage.parameters, vec!["fv_f_ecc", "fv_ecc_slope_ratio"]);
     assert_within_two_se(
         &c,
@@ -876,19 +858,8 @@ fn isovelocity_shortening_ramps_determine_the_hill_hyperbola() {
         ));
     }
     assert!(recs[2..].iter().all(|r| r.kind == Kind::Ramp));
-    let c = characterize(
-        &recs,
-        &Options {
-            slow_activation: false,
-            ..Options::default()
-        },
-    )
-    .unwrap();
-    let stage = c
-        .stages
-        .iter()
-        .find(|s| s.name == "force_velocity")
-        .unwrap();
+    let c = characterize_without_slow_test(&recs);
+    let stage = stage(&c, "force_velocity");
     // the fastest ramp moves 0.68 mm in 5 ms but does not stop there: no quick step, so
     // beside the isometric recordings the ramps free the series spring's compliance too
     assert_eq!(
@@ -956,14 +927,7 @@ fn a_quick_release_determines_the_series_elasticity() {
         )),
     ];
     assert_eq!(recs[2].kind, Kind::Ramp);
-    let c = characterize(
-        &recs,
-        &Options {
-            slow_activation: false,
-            ..Options::default()
-        },
-    )
-    .unwrap();
+    let c = characterize_without_slow_test(&recs);
     let stage = c
         .stages
         .iter()
@@ -1041,14 +1005,7 @@ fn a_passive_stretch_and_a_tetanus_determine_the_parallel_element_and_f_max() {
         92,
     );
     let recs = vec![passive_stretch(&m, dir.path(), 93), load(&tetanus)];
-    let c = characterize(
-        &recs,
-        &Options {
-            slow_activation: false,
-            ..Options::default()
-        },
-    )
-    .unwrap();
+    let c = characterize_without_slow_test(&recs);
     assert_within_two_se(
         &c,
         &[("pe_scale", 0.03), ("pe_shape", 6.0), ("f_max_n", 20.0)],
