@@ -435,8 +435,9 @@ fn quickest_step_under_stimulation(r: &MuscleRecording) -> f64 {
     best.max(0.0)
 }
 
-/// The values a lab supplies ([`Options::given`]), checked: each name known once, each
-/// value one the model's constructors accept.
+/// The values a lab supplies ([`Options::given`]), checked: each name once, each value
+/// finite and, for the model's, one its constructor accepts; a name that is not the model's
+/// is checked against the activation when it is built ([`Given::activation`]).
 struct Given(Vec<(String, f64)>);
 
 impl Given {
@@ -453,28 +454,11 @@ impl Given {
             if seen.iter().any(|g| &g.0 == name) {
                 return Err(refuse(name, format!("`{name}` is given twice")));
             }
-            let activation_names = [
-                "tau_act_s",
-                "tau_deact_s",
-                "tau_s",
-                "pulse_width_s",
-                "emd_s",
-            ];
             if name == LENGTH_OFFSET {
                 return Err(refuse(
                     name,
                     "the length offset has its own option (--length-offset-mm, length_offset_mm)"
                         .into(),
-                ));
-            }
-            if base.get(name).is_none() && !activation_names.contains(&name.as_str()) {
-                return Err(refuse(
-                    name,
-                    format!(
-                        "unknown parameter `{name}` = {value} (known: {}, {})",
-                        TwoElementParams::NAMES.join(", "),
-                        activation_names.join(", ")
-                    ),
                 ));
             }
             if !value.is_finite() {
@@ -526,18 +510,22 @@ impl Given {
         }
     }
 
-    /// `a` with the given activation values (one of the other dynamics' is refused).
+    /// `a` with the given activation values; a name that is neither the model's nor `a`'s
+    /// is refused here.
     fn activation(&self, mut a: StimulusActivation) -> Result<StimulusActivation> {
         for (name, v) in &self.0 {
             if TwoElementParams::NAMES.contains(&name.as_str()) {
                 continue;
             }
+            // neither the model's nor this activation's (names of the other dynamics, such
+            // as tau_s beside first_order, land here too)
             if !a.names().contains(&name.as_str()) {
                 return Err(Error::Config(crate::ConfigError::new(
                     "given",
                     name,
                     format!(
-                        "given: `{name}` is not a parameter of this activation (its parameters: {})",
+                        "given: unknown parameter `{name}` = {v} (the two-element model's: {}; this activation's: {})",
+                        TwoElementParams::NAMES.join(", "),
                         a.names().join(", ")
                     ),
                 )));
