@@ -186,7 +186,7 @@ fn fit(
         })
         .map_err(|e| input_error(myolab_pipeline::locate(&plan_path, &text, e)))?;
     let model = serde_json::json!({
-        "model": { "kind": "two_element", "parameters": fitted.model.params() },
+        "model": { "kind": fitted.kind(), "parameters": fitted.model.parameters_json() },
         "length_offset_mm": fitted.length_offset_mm,
     });
     Ok((

@@ -136,6 +136,7 @@ pub fn fit_cmd(
                         "{}: the fitted model, with each fit window's activation",
                         trial_title(&plan, &w.trial)
                     ),
+                    fitted.model.label(),
                     d,
                     &pred,
                     Some(&act),
@@ -176,6 +177,7 @@ pub fn fit_cmd(
 /// (label, start, end) in seconds, drawn across every panel.
 fn trial_figure(
     title: &str,
+    model: &str,
     d: &TrialData,
     pred: &[f64],
     act: Option<&[f64]>,
@@ -186,7 +188,7 @@ fn trial_figure(
         time_s: &d.time_s,
         force_axis: "force (N)",
         measured: &d.force_n,
-        model: "Hill model",
+        model,
         predicted: pred,
         length_axis: "length change (mm)",
         length_mm: &d.length_mm,
@@ -253,6 +255,7 @@ pub fn validate_cmd(
                 score.nrmsd,
                 score.activation
             ),
+            run.model.label(),
             d,
             &pred.force_n,
             Some(&pred.activation),

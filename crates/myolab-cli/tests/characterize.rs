@@ -462,7 +462,29 @@ fn a_four_element_muscle_is_characterized_and_predicted_and_refused_where_it_doe
     ]);
     let rmse = p["recordings"][0]["rmse"].as_f64().unwrap();
     assert!(rmse < 5.5e-4, "rmse {rmse} N");
-    // a plan's model is two-element: the four-element muscle file is refused by its kind
+    // `validate --model` predicts a four-element plan's [[predict]] with the muscle file
+    // the same as `predict` does (the plan's force in N; the passive stretch at activation 0)
+    let plan = dir.path().join("plan.toml");
+    std::fs::write(
+        &plan,
+        "[model]\nkind = \"four_element_massless\"\n[recordings]\nlength_offset_mm = 1.0\n\
+         [[trial]]\nname = \"stretch\"\nfile = \"stretch.csv\"\n\
+         [[predict]]\ntrial = \"stretch\"\nactivation = { constant = 0.0 }\n",
+    )
+    .unwrap();
+    let v = run_json([
+        "validate".as_ref(),
+        plan.as_os_str(),
+        "--out".as_ref(),
+        dir.path().join("v4").as_os_str(),
+        "--model".as_ref(),
+        muscle.as_os_str(),
+        "--json".as_ref(),
+    ]);
+    let plan_rmse = v["trials"][0]["rmse_n"].as_f64().unwrap();
+    assert!(plan_rmse < 5.5e-4, "rmse {plan_rmse} N");
+    // an inversion is the two-element model's: a plan that inverts is refused by the
+    // muscle file's kind, before anything is fitted or predicted
     let o = output([
         "validate".as_ref(),
         repo().join("examples/herzog-leonard-2002.toml").as_os_str(),
@@ -473,5 +495,9 @@ fn a_four_element_muscle_is_characterized_and_predicted_and_refused_where_it_doe
     ]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("a four_element_massless model"), "{e}");
+    assert!(
+        e.contains("inverts the two-element model") && e.contains("a four_element_massless model"),
+        "{e}"
+    );
+    assert!(!dir.path().join("v").exists());
 }

@@ -141,11 +141,6 @@ pub struct HillFitted {
 }
 
 impl HillFit {
-    /// Whether `name` is a parameter this problem can fit.
-    pub fn knows(name: &str) -> bool {
-        name == LENGTH_OFFSET || TwoElementParams::NAMES.contains(&name)
-    }
-
     /// The model, offset and stimulus activation at parameter vector `p` (in the order of
     /// `free`).
     pub fn apply(&self, p: &[f64]) -> Result<Applied, String> {

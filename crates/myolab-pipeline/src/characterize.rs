@@ -906,13 +906,7 @@ fn characterize_as<F: Family>(
         activation,
         integrator: opts.integrator,
     };
-    let report = FitReport::from_parts(
-        &problem.free,
-        &fitted.fit,
-        problem.n_residuals(),
-        &fitted.window_rmse_n,
-        started.elapsed().as_secs_f64(),
-    );
+    let report = FitReport::of_trace(&problem, &fitted, started.elapsed().as_secs_f64());
     let mut recordings = Vec::new();
     for r in recs {
         let p = crate::muscle::predict(&muscle, r)?;

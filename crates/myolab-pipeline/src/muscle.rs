@@ -12,7 +12,8 @@ use crate::error::{Error, Result};
 use crate::validate::{FittedFile, FittedModel};
 use myolab_core::activation::{StimulusActivation, StimulusDynamics};
 use myolab_core::metrics;
-use myolab_core::model::{FourElementMassless, FourElementParams, TwoElement};
+use myolab_core::model::history::History;
+use myolab_core::model::{FourElementMassless, TwoElement};
 use myolab_fit::hill::{TraceActivation, TraceIntegrator, TraceWindow};
 use myolab_fit::trace::{simulate_window, TraceModel};
 use myolab_io::csv_source::ColumnMap;
@@ -455,6 +456,36 @@ impl Model {
         .expect("parameters serialise")
     }
 
+    /// Its name in figure legends.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Model::TwoElement(_) => "Hill model",
+            Model::FourElement(_) => "four-element model",
+        }
+    }
+
+    /// The `[model]` table of a model or muscle file: kind and parameters, and for the
+    /// two-element model its history element's table (`history`; never the four-element
+    /// model's, which has none).
+    pub fn table(&self, history: Option<History>) -> toml::Value {
+        match self {
+            Model::TwoElement(two) => {
+                toml::Value::try_from(FittedModel::new(*two.params(), history))
+            }
+            Model::FourElement(four) => {
+                debug_assert!(
+                    history.is_none(),
+                    "the four-element model has no history element"
+                );
+                toml::Value::try_from(ModelTable {
+                    kind: self.kind().to_string(),
+                    parameters: *TraceModel::params(four),
+                })
+            }
+        }
+        .expect("a model table serialises")
+    }
+
     /// The force (N) through window `w`.
     pub fn simulate(
         &self,
@@ -626,40 +657,19 @@ pub fn load_muscle(path: &Path) -> Result<Muscle> {
         path: path.to_path_buf(),
         problem,
     };
-    let four = <FourElementMassless as TraceModel>::KIND;
-    let (model, length_offset_mm, activation, integration) = if model_kind(path)? == four {
-        let (f, _): (FittedFile<ModelTable<FourElementParams>>, _) = crate::text::load_toml(path)?;
-        let m = FourElementMassless::build(f.model.parameters)
-            .map_err(|e| bad(format!("[model.parameters] {e}")))?;
-        (
-            Model::from(m),
-            f.length_offset_mm,
-            f.activation,
-            f.integration,
-        )
-    } else {
-        let (f, model) = crate::validate::load_model_file(path)?;
-        if f.model.kind != "two_element" {
-            // refused, not ignored: predicting without the element would be another model
-            return Err(bad(format!(
-                "a {} model: `predict` takes two_element and {four} muscles (validate a plan with `--model` instead)",
-                f.model.kind
-            )));
-        }
-        (
-            Model::from(model),
-            f.length_offset_mm,
-            f.activation,
-            f.integration,
-        )
-    };
-    let activation = activation
-        .ok_or_else(|| {
-            bad("no [activation] table: a muscle file says how its stimulus becomes activation (`myolab characterize` writes one)".into())
-        })?
-        .build()
-        .map_err(|e| bad(format!("[activation] {e}")))?;
-    let integrator = integration.unwrap_or(DEFAULT_INTEGRATOR);
+    let l = crate::validate::load_fitted(path)?;
+    if let Some(h) = l.history {
+        // refused, not ignored: predicting without the element would be another model
+        return Err(bad(format!(
+            "a {} model: `predict` takes two_element and {} muscles (validate a plan with `--model` instead)",
+            h.kind(),
+            <FourElementMassless as TraceModel>::KIND
+        )));
+    }
+    let activation = l.activation.ok_or_else(|| {
+        bad("no [activation] table: a muscle file says how its stimulus becomes activation (`myolab characterize` writes one)".into())
+    })?;
+    let integrator = l.integration.unwrap_or(DEFAULT_INTEGRATOR);
     if !(integrator.step_s().is_finite() && integrator.step_s() > 0.0) {
         return Err(bad(format!(
             "[integration] step_s = {}: must be finite and positive",
@@ -667,8 +677,8 @@ pub fn load_muscle(path: &Path) -> Result<Muscle> {
         )));
     }
     Ok(Muscle {
-        model,
-        length_offset_mm,
+        model: l.model,
+        length_offset_mm: l.length_offset_mm,
         activation,
         integrator,
     })
@@ -682,34 +692,15 @@ pub fn muscle_toml(
     fit: Option<toml::Value>,
     characterize: Option<toml::Value>,
 ) -> String {
-    fn file<M: Serialize>(
-        model: M,
-        m: &Muscle,
-        fit: Option<toml::Value>,
-        characterize: Option<toml::Value>,
-    ) -> String {
-        let f = FittedFile {
-            model,
-            length_offset_mm: m.length_offset_mm,
-            activation: Some(ActivationFile::from(&m.activation)),
-            integration: Some(m.integrator),
-            fit,
-            characterize,
-        };
-        toml::to_string(&f).expect("a muscle file serialises")
-    }
-    let body = match &m.model {
-        Model::TwoElement(two) => file(FittedModel::new(*two.params(), None), m, fit, characterize),
-        Model::FourElement(four) => file(
-            ModelTable {
-                kind: m.model.kind().to_string(),
-                parameters: *TraceModel::params(four),
-            },
-            m,
-            fit,
-            characterize,
-        ),
+    let f = FittedFile {
+        model: m.model.table(None),
+        length_offset_mm: m.length_offset_mm,
+        activation: Some(ActivationFile::from(&m.activation)),
+        integration: Some(m.integrator),
+        fit,
+        characterize,
     };
+    let body = toml::to_string(&f).expect("a muscle file serialises");
     let mut s = String::new();
     for line in header.lines() {
         s.push_str("# ");

@@ -12,16 +12,18 @@
 //! - errors are always computed against the raw measured force.
 
 use crate::error::{ConfigError, Error, Result};
-use crate::experiment::{BuiltModel, ModelCfg};
+use crate::experiment::{BuiltModel, ModelCfg, ModelKind};
+use crate::muscle::Model;
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::model::history::History;
 use myolab_core::model::two_element::Inversion;
-use myolab_core::model::{TwoElement, TwoElementParams};
+use myolab_core::model::{FourElementMassless, FourElementParams, TwoElement, TwoElementParams};
 use myolab_core::signal::smooth::savitzky_golay;
 use myolab_fit::hill::{
     FreeParameter, HillFit, SteadyWindow, TraceActivation, TraceIntegrator, TraceWindow,
     LENGTH_OFFSET,
 };
+use myolab_fit::trace::{TraceFit, TraceModel};
 use myolab_fit::Bound;
 use myolab_io::csv_source::ColumnMap;
 use myolab_io::recording::Role;
@@ -56,9 +58,11 @@ pub struct RecordingsCfg {
     /// Default file of every trial.
     #[serde(default)]
     pub file: Option<PathBuf>,
-    /// Muscle-tendon length (mm) at the recording's zero of length.
-    #[serde(default = "default_offset")]
-    pub length_offset_mm: f64,
+    /// Muscle-tendon length (mm) at the recording's zero of length. Default 65 mm (the cat
+    /// soleus preset's) for the two-element kinds; a four-element plan gives it (see
+    /// [`Plan::length_offset_mm`]).
+    #[serde(default)]
+    pub length_offset_mm: Option<f64>,
     /// Savitzky-Golay window (s) for length, velocity, force and dF/dt.
     #[serde(default = "default_smoothing")]
     pub smoothing_s: f64,
@@ -74,7 +78,7 @@ impl Default for RecordingsCfg {
     fn default() -> Self {
         Self {
             file: None,
-            length_offset_mm: default_offset(),
+            length_offset_mm: None,
             smoothing_s: default_smoothing(),
             step_s: default_step(),
             max_activation: default_max_activation(),
@@ -82,9 +86,9 @@ impl Default for RecordingsCfg {
     }
 }
 
-fn default_offset() -> f64 {
-    65.0
-}
+/// The two-element plans' length offset when none is given (mm): the cat soleus preset's
+/// muscle-tendon length at optimum, about where the shipped recordings' zero lies.
+const DEFAULT_TWO_ELEMENT_OFFSET_MM: f64 = 65.0;
 fn default_smoothing() -> f64 {
     0.05
 }
@@ -288,9 +292,31 @@ pub fn hill_model(cfg: &ModelCfg) -> Result<(TwoElement, Option<History>)> {
         _ => Err(ConfigError {
             table: "model".into(),
             key: "kind".into(),
-            message: "fit and validate plans take the two_element model (the cat-soleus method), two_element_titin or two_element_enhanced".into(),
+            message: "the Hill-model method (inversion, steady windows, history elements) takes two_element, two_element_titin or two_element_enhanced".into(),
         }
         .into()),
+    }
+}
+
+/// The plan's model, as `fit` and `validate` use it: a two-element kind ([`hill_model`], its
+/// history element beside it), or the four-element model in its massless limit
+/// (`kind = "four_element_massless"`), fitted to traces only. The four-element model with its
+/// D-line mass is refused rather than quietly fitted without it: its 0.2 mg relax in about a
+/// microsecond and change no force a lever records (docs/models.md §5.2), so the massless
+/// limit is the model the Blümel study fits, and the plan says so by its kind.
+pub fn plan_model(cfg: &ModelCfg) -> Result<(Model, Option<History>)> {
+    match cfg.kind {
+        ModelKind::FourElementMassless => match cfg.build()? {
+            BuiltModel::FourMassless(m) => Ok((Model::FourElement(m), None)),
+            _ => unreachable!("a four_element_massless [model] builds the massless model"),
+        },
+        ModelKind::FourElement => Err(ConfigError::new(
+            "model",
+            "kind",
+            "plans fit and validate the four-element model in its massless limit, as the Blümel study fits it: kind = \"four_element_massless\" (the D line's 0.2 mg relax in about a microsecond and change no force a lever records)",
+        )
+        .into()),
+        _ => hill_model(cfg).map(|(m, h)| (Model::TwoElement(m), h)),
     }
 }
 
@@ -347,6 +373,31 @@ impl Plan {
             file.build()
                 .map_err(|e| ConfigError::param("activation", e))?,
         ))
+    }
+
+    /// The muscle-tendon length (mm) at the recordings' zero of length: `[recordings]
+    /// length_offset_mm`, else 65 mm for the two-element kinds. A four-element plan must give
+    /// it: that model's force-length curve is fixed in absolute mm (its lobe ends at 2.7 mm,
+    /// docs/models.md §5.2), so no default suits every muscle.
+    pub fn length_offset_mm(&self) -> Result<f64> {
+        match (self.recordings.length_offset_mm, self.model.kind) {
+            (Some(x), _) if x.is_finite() => Ok(x),
+            (Some(x), _) => Err(ConfigError::new(
+                "recordings",
+                "length_offset_mm",
+                format!("{x}: must be a finite length in mm"),
+            )
+            .into()),
+            (None, ModelKind::FourElement | ModelKind::FourElementMassless) => {
+                Err(ConfigError::new(
+                    "recordings",
+                    "length_offset_mm",
+                    "absent: the four-element model's lengths are absolute (its force-length curve is fixed in mm); give the muscle-tendon length (mm) at the recordings' zero of length",
+                )
+                .into())
+            }
+            (None, _) => Ok(DEFAULT_TWO_ELEMENT_OFFSET_MM),
+        }
     }
 
     /// The kind of the plan's stimulus-driven activation, for messages.
@@ -470,7 +521,7 @@ impl Plan {
         Ok((out, warnings))
     }
 
-    /// The fitting problem of the [fit] table.
+    /// The fitting problem of the [fit] table, for a two-element kind.
     pub fn hill_fit(
         &self,
         fit: &FitCfg,
@@ -479,6 +530,82 @@ impl Plan {
     ) -> Result<HillFit> {
         let stimulus_activation = self.stimulus_activation()?;
         let history = hill_model(&self.model)?.1;
+        let free = self.free_parameters(
+            fit,
+            &TwoElementParams::NAMES,
+            &|n| base.get(n),
+            stimulus_activation.as_ref(),
+            history.as_ref(),
+        )?;
+        let (steady, trace) = self.fit_windows(fit, data)?;
+        Ok(HillFit {
+            base,
+            length_offset_mm: self.length_offset_mm()?,
+            stimulus_activation,
+            history,
+            free,
+            steady,
+            trace,
+        })
+    }
+
+    /// The fitting problem of the [fit] table, for the four-element model (massless): trace
+    /// windows only, each compared sample by sample with a simulation through its recorded
+    /// length, driven by a constant activation or by the trial's stimuli.
+    pub fn four_element_fit(
+        &self,
+        fit: &FitCfg,
+        base: FourElementParams,
+        data: &BTreeMap<String, TrialData>,
+    ) -> Result<TraceFit<FourElementMassless>> {
+        if let Some(i) = fit
+            .windows
+            .iter()
+            .position(|w| w.kind == WindowKind::Steady)
+        {
+            return Err(ConfigError::new(
+                &format!("fit.window.{i}"),
+                "kind",
+                "a steady window compares with the two-element model's steady state; the four-element model is fitted to whole traces: kind = \"trace\"",
+            )
+            .into());
+        }
+        let stimulus_activation = self.stimulus_activation()?;
+        let free = self.free_parameters(
+            fit,
+            <FourElementMassless as TraceModel>::names(),
+            &|n| base.get(n),
+            stimulus_activation.as_ref(),
+            None,
+        )?;
+        let (_, trace) = self.fit_windows(fit, data)?;
+        Ok(TraceFit {
+            base,
+            length_offset_mm: self.length_offset_mm()?,
+            // a plan without stimulus-driven windows drives none by it: any activation does
+            stimulus_activation: stimulus_activation.unwrap_or_else(|| {
+                default_stimulus_activation("first_order")
+                    .expect("a known kind")
+                    .build()
+                    .expect("the default is valid")
+            }),
+            free,
+            trace,
+        })
+    }
+
+    /// The [fit] table's free parameters: the model's (`model_names`, each valued by
+    /// `model_value`), the length offset, and those of the stimulus activation and the history
+    /// element when the plan has them. Refused at the parameter's table: an unknown or
+    /// repeated name, bounds given by halves, a start value outside its bounds.
+    fn free_parameters(
+        &self,
+        fit: &FitCfg,
+        model_names: &[&str],
+        model_value: &dyn Fn(&str) -> Option<f64>,
+        stimulus_activation: Option<&StimulusActivation>,
+        history: Option<&History>,
+    ) -> Result<Vec<FreeParameter>> {
         let mut free: Vec<FreeParameter> = Vec::new();
         for (i, p) in fit.parameters.iter().enumerate() {
             let table = format!("fit.parameter.{i}");
@@ -497,18 +624,18 @@ impl Plan {
                 ));
             }
             let of_activation = stimulus_activation
-                .as_ref()
                 .and_then(|a| a.get(&p.name))
-                .or_else(|| history.as_ref().and_then(|h| h.get(&p.name)));
-            if !HillFit::knows(&p.name) && of_activation.is_none() {
-                let activation_names = match &stimulus_activation {
+                .or_else(|| history.and_then(|h| h.get(&p.name)));
+            let of_model = model_value(&p.name);
+            if p.name != LENGTH_OFFSET && of_model.is_none() && of_activation.is_none() {
+                let activation_names = match stimulus_activation {
                     Some(a) => format!(", and of the {} activation: {}", self.activation_kind(), a.names().join(", ")),
                     None if StimulusActivation::ALL_NAMES.contains(&p.name.as_str()) => {
                         " (an activation parameter: give a window `activation = { fit = \"first_order\" }` or \"low_pass\")".into()
                     }
                     None => String::new(),
                 };
-                let history_names = history.as_ref().map_or(String::new(), |h| {
+                let history_names = history.map_or(String::new(), |h| {
                     format!(", and of {}: {}", h.kind(), h.names().join(", "))
                 });
                 return Err(ConfigError {
@@ -517,17 +644,17 @@ impl Plan {
                     message: format!(
                         "unknown parameter `{}`; fittable: {LENGTH_OFFSET}, {}{activation_names}{history_names}",
                         p.name,
-                        TwoElementParams::NAMES.join(", ")
+                        model_names.join(", ")
                     ),
                 }
                 .into());
             }
             let current = if p.name == LENGTH_OFFSET {
-                self.recordings.length_offset_mm
+                self.length_offset_mm()?
             } else if let Some(v) = of_activation {
                 v
             } else {
-                base.get(&p.name).expect("known name")
+                of_model.expect("known name")
             };
             let bound = match (p.min, p.max, p.positive) {
                 (Some(lo), Some(hi), false) if lo < hi => Bound::Interval(lo, hi),
@@ -568,6 +695,18 @@ impl Plan {
                 initial,
             });
         }
+        Ok(free)
+    }
+
+    /// The [fit] table's windows over the loaded trials: steady and trace. Refused at the
+    /// window's table: an unknown trial, too few samples, a window outside its recording or
+    /// with movement where it declares none, a stimulus-driven window without stimuli or
+    /// starting after one.
+    fn fit_windows(
+        &self,
+        fit: &FitCfg,
+        data: &BTreeMap<String, TrialData>,
+    ) -> Result<(Vec<SteadyWindow>, Vec<TraceWindow>)> {
         let mut steady = Vec::new();
         let mut trace = Vec::new();
         for (i, w) in fit.windows.iter().enumerate() {
@@ -682,15 +821,7 @@ impl Plan {
                 }),
             }
         }
-        Ok(HillFit {
-            base,
-            length_offset_mm: self.recordings.length_offset_mm,
-            stimulus_activation,
-            history,
-            free,
-            steady,
-            trace,
-        })
+        Ok((steady, trace))
     }
 }
 
@@ -796,10 +927,11 @@ pub fn invert(
     Ok(out)
 }
 
-/// The model's force at a trial's sample times under its (smoothed) recorded length and the
-/// activation `act`, integrated by RK4 from the equilibrium at the first sample.
+/// The model's force (N) at a trial's sample times under its (smoothed) recorded length and
+/// the activation `act`, integrated by RK4 from the equilibrium at the first sample; the
+/// two-element model with its history element when it has one.
 pub fn predict(
-    m: &TwoElement,
+    m: &Model,
     history: Option<&History>,
     offset: f64,
     d: &TrialData,
@@ -810,14 +942,13 @@ pub fn predict(
     let times: Vec<f64> = d.time_s.iter().map(|t| t - t0).collect();
     let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
     let shifted = shift_activation(act, t0, &times);
-    myolab_fit::hill::force_with_history(
-        m,
-        history,
-        &times,
-        &lengths,
-        &shifted,
-        TraceIntegrator::Rk4 { step_s },
-    )
+    let integrator = TraceIntegrator::Rk4 { step_s };
+    match m {
+        Model::TwoElement(two) => myolab_fit::hill::force_with_history(
+            two, history, &times, &lengths, &shifted, integrator,
+        ),
+        Model::FourElement(four) => four.force_n(&times, &lengths, &shifted, integrator),
+    }
     .map_err(|e| Error::trial(&d.name, format!("prediction: {e}")))
 }
 

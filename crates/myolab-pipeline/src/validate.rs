@@ -1,14 +1,16 @@
 //! `fit` and `validate`: the cat-soleus method on recordings (Perreault et al., II.E-F), as
-//! data. The front ends (the CLI's files and figures, Python's dicts) present these values;
+//! data, and the four-element model (Blümel et al.) fitted and scored on traces the same way. The front ends (the CLI's files and figures, Python's dicts) present these values;
 //! they compute nothing of their own.
 
 use crate::error::{ConfigError, Error, Result};
+use crate::muscle::{Model, ModelTable};
 use crate::plan::{self, ActivationSource, Inverted, Plan, TrialData, WindowActivation};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::metrics;
 use myolab_core::model::history::{EnhancementParams, History, TitinParams};
-use myolab_core::model::{TwoElement, TwoElementParams};
-use myolab_fit::hill::{HillFit, HillFitted};
+use myolab_core::model::{FourElementMassless, FourElementParams, TwoElement, TwoElementParams};
+use myolab_fit::hill::{HillFit, HillFitted, TraceIntegrator};
+use myolab_fit::trace::TraceModel;
 use myolab_fit::Options;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -266,11 +268,11 @@ impl FittedModel {
     }
 }
 
-/// A fitted model: the two-element model, the length offset (mm), the stimulus-driven
-/// activation (when the plan has one) and the report.
+/// A fitted model: the two-element model (or the four-element model, massless), the length
+/// offset (mm), the stimulus-driven activation (when the plan has one) and the report.
 #[derive(Debug, Clone)]
 pub struct Fitted {
-    pub model: TwoElement,
+    pub model: Model,
     pub length_offset_mm: f64,
     pub activation: Option<StimulusActivation>,
     /// The history element beside the Hill model, when the plan's model has one.
@@ -289,13 +291,29 @@ pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitte
         .fit
         .as_ref()
         .ok_or(Error::Plan("the plan has no [fit] table"))?;
-    let (base, _) = plan::hill_model(&plan.model)?;
-    let problem = plan.hill_fit(fit_cfg, *base.params(), data)?;
     let mut opts = Options::default().on_all_threads();
     if let Some(n) = fit_cfg.max_iterations {
         opts.max_iterations = n;
     }
     let started = std::time::Instant::now();
+    let base = match plan::plan_model(&plan.model)?.0 {
+        Model::TwoElement(base) => base,
+        Model::FourElement(base) => {
+            let problem = plan.four_element_fit(fit_cfg, *TraceModel::params(&base), data)?;
+            let fitted = problem.run(opts)?;
+            let report = FitReport::of_trace(&problem, &fitted, started.elapsed().as_secs_f64());
+            // the activation is the plan's only when its windows or predictions name one
+            let has_activation = plan.stimulus_activation()?.is_some();
+            return Ok(Fitted {
+                model: Model::FourElement(fitted.model),
+                length_offset_mm: fitted.length_offset_mm,
+                activation: has_activation.then_some(fitted.stimulus_activation),
+                history: None,
+                report,
+            });
+        }
+    };
+    let problem = plan.hill_fit(fit_cfg, *base.params(), data)?;
     let fitted = problem.run(opts)?;
     let report = FitReport::new(&problem, &fitted, started.elapsed().as_secs_f64());
     let HillFitted {
@@ -306,7 +324,7 @@ pub fn fit_plan(plan: &Plan, data: &BTreeMap<String, TrialData>) -> Result<Fitte
         ..
     } = fitted;
     Ok(Fitted {
-        model: TwoElement::new(params)?,
+        model: Model::TwoElement(TwoElement::new(params)?),
         length_offset_mm,
         activation: stimulus_activation,
         history,
@@ -327,9 +345,25 @@ impl FitReport {
         )
     }
 
+    /// The report of `fitted`, the trace fit of `problem`, which took `seconds`.
+    pub fn of_trace<M: TraceModel>(
+        problem: &myolab_fit::trace::TraceFit<M>,
+        fitted: &myolab_fit::trace::TraceFitted<M>,
+        seconds: f64,
+    ) -> Self {
+        use myolab_fit::Residuals;
+        Self::from_parts(
+            &problem.free,
+            &fitted.fit,
+            problem.n_residuals(),
+            &fitted.window_rmse_n,
+            seconds,
+        )
+    }
+
     /// The report of `fit`, the fit of `free` to `residuals` residuals, with the RMS
     /// residual (N) per window.
-    pub fn from_parts(
+    fn from_parts(
         free: &[myolab_fit::hill::FreeParameter],
         fit: &myolab_fit::Fit,
         residuals: usize,
@@ -377,6 +411,12 @@ impl FitReport {
 }
 
 impl Fitted {
+    /// The model's kind, as its file's `[model] kind` says it (a history element's kind
+    /// names the two-element model with it).
+    pub fn kind(&self) -> &'static str {
+        self.history.map_or(self.model.kind(), |h| h.kind())
+    }
+
     /// [`FitReport::check`] on this fit's report.
     pub fn check(&self, accept_poor_fit: bool) -> Result<()> {
         self.report.check(accept_poor_fit)
@@ -387,7 +427,7 @@ impl Fitted {
 /// `plan_path`): loadable by [`load_fitted`].
 pub fn fitted_toml(fitted: &Fitted, plan_path: &Path) -> String {
     let file = FittedFile {
-        model: FittedModel::new(*fitted.model.params(), fitted.history),
+        model: fitted.model.table(fitted.history),
         length_offset_mm: fitted.length_offset_mm,
         activation: fitted
             .activation
@@ -468,18 +508,18 @@ pub fn report_table(r: &FitReport) -> toml::Table {
     t
 }
 
-/// Read a file written by `myolab fit` (or `myolab characterize`): the file and its model.
-pub fn load_model_file(path: &Path) -> Result<(FittedFile, TwoElement)> {
+/// The two-element file at `path`, whose `[model] kind` is `kind`; another family is
+/// refused by its kind.
+fn two_element_file(path: &Path, kind: &str) -> Result<(FittedFile, TwoElement)> {
     let bad = |problem: String| Error::Fitted {
         path: path.to_path_buf(),
         problem,
     };
-    let kind = crate::muscle::model_kind(path)?;
     if !kind.starts_with("two_element") {
-        // a muscle file of another family (`characterize --model four_element`): said as
-        // such, not as an unknown key of the two-element parameters
+        // said as a kind, not as an unknown key of the two-element parameters
         return Err(bad(format!(
-            "a {kind} model: plans and `myolab fit` files hold two-element models (`myolab predict` takes this muscle file)"
+            "model kind `{kind}`: expected two_element, two_element_titin, two_element_enhanced or {}",
+            <FourElementMassless as TraceModel>::KIND
         )));
     }
     let (f, _): (FittedFile, _) = crate::text::load_toml(path)?;
@@ -489,34 +529,53 @@ pub fn load_model_file(path: &Path) -> Result<(FittedFile, TwoElement)> {
     Ok((f, m))
 }
 
-/// A model file written by `myolab fit`, loaded.
+/// A model file written by `myolab fit` or `myolab characterize`, loaded.
 #[derive(Debug, Clone)]
 pub struct LoadedModel {
-    pub model: TwoElement,
+    pub model: Model,
     pub length_offset_mm: f64,
     /// Its `[activation]` table (stimulus-driven activation), if any.
     pub activation: Option<StimulusActivation>,
     /// Its history element (`two_element_titin`, `two_element_enhanced`), if any.
     pub history: Option<History>,
+    /// Its `[integration]` table (muscle files of `myolab characterize`), if any.
+    pub integration: Option<TraceIntegrator>,
 }
 
-/// Read a file written by `myolab fit`: the model, the length offset (mm), the
-/// stimulus-driven activation and the titin element when the file has them.
+/// Read a file written by `myolab fit` or `myolab characterize`: the model (two-element, with
+/// its history element if any, or four-element massless, by the file's `[model] kind`), the
+/// length offset (mm), the stimulus-driven activation and the integration when the file has
+/// them.
 pub fn load_fitted(path: &Path) -> Result<LoadedModel> {
-    let (f, m) = load_model_file(path)?;
-    let activation = f
-        .activation
+    let bad = |problem: String| Error::Fitted {
+        path: path.to_path_buf(),
+        problem,
+    };
+    let kind = crate::muscle::model_kind(path)?;
+    let (model, history, length_offset_mm, activation, integration) = if kind
+        == <FourElementMassless as TraceModel>::KIND
+    {
+        let (f, _): (FittedFile<ModelTable<FourElementParams>>, _) = crate::text::load_toml(path)?;
+        let m = FourElementMassless::build(f.model.parameters)
+            .map_err(|e| bad(format!("[model.parameters] {e}")))?;
+        let at = (f.length_offset_mm, f.activation, f.integration);
+        (Model::FourElement(m), None, at.0, at.1, at.2)
+    } else {
+        let (f, m) = two_element_file(path, &kind)?;
+        let history = f.model.history().expect("checked by two_element_file");
+        let at = (f.length_offset_mm, f.activation, f.integration);
+        (Model::TwoElement(m), history, at.0, at.1, at.2)
+    };
+    let activation = activation
         .map(|a| a.build())
         .transpose()
-        .map_err(|e| Error::Fitted {
-            path: path.to_path_buf(),
-            problem: format!("[activation] {e}"),
-        })?;
+        .map_err(|e| bad(format!("[activation] {e}")))?;
     Ok(LoadedModel {
-        model: m,
-        length_offset_mm: f.length_offset_mm,
+        model,
+        length_offset_mm,
         activation,
-        history: f.model.history().expect("checked by load_model_file"),
+        history,
+        integration,
     })
 }
 
@@ -527,7 +586,7 @@ pub fn load_fitted(path: &Path) -> Result<LoadedModel> {
 /// activation per sample.
 pub fn fitted_curve(
     plan: &Plan,
-    m: &TwoElement,
+    m: &Model,
     history: Option<&History>,
     offset: f64,
     stimulus_activation: Option<&StimulusActivation>,
@@ -659,12 +718,24 @@ pub enum ModelSource<'a> {
 #[derive(Debug, Clone)]
 pub struct ValidationRun {
     pub validation: Validation,
+    /// The model that predicted (loaded, fitted or the plan's).
+    pub model: Model,
     /// The fitted model, when the plan's [fit] made it.
     pub fitted: Option<Fitted>,
     /// Per [[predict]] table, in order.
     pub predictions: Vec<Prediction>,
     /// The inverted activations, by source trial.
     pub inverted: BTreeMap<String, Inverted>,
+}
+
+/// The error of an `invert` prediction (at `table`) with a model that is not two-element.
+fn invert_refused(table: &str, src: &str, kind: &str) -> Error {
+    ConfigError::new(
+        table,
+        "activation",
+        format!("`invert = \"{src}\"` inverts the two-element model (Perreault et al., II.E); a {kind} model is driven by a constant or by the trial's stimuli (`activation = {{ fit = \"low_pass\" }}`)"),
+    )
+    .into()
 }
 
 /// Fit or load the model, obtain each [[predict]]'s activation, predict and score it.
@@ -678,6 +749,24 @@ pub fn validate(
 ) -> Result<ValidationRun> {
     if plan.predictions.is_empty() {
         return Err(Error::Plan("the plan has no [[predict]] tables"));
+    }
+    // refused before any fit: an inversion needs the two-element model
+    let kind = match source {
+        ModelSource::File(mf) => crate::muscle::model_kind(mf)?,
+        ModelSource::Plan => plan.model.kind.name().to_string(),
+    };
+    if !kind.starts_with("two_element") {
+        if let Some((i, src)) =
+            plan.predictions
+                .iter()
+                .enumerate()
+                .find_map(|(i, p)| match &p.activation {
+                    ActivationSource::Invert(src) => Some((i, src)),
+                    _ => None,
+                })
+        {
+            return Err(invert_refused(&format!("predict.{i}"), src, &kind));
+        }
     }
     let (m, offset, stimulus_activation, history, fitted, model_desc) = match source {
         ModelSource::File(mf) => {
@@ -704,10 +793,10 @@ pub fn validate(
             )
         }
         ModelSource::Plan => {
-            let (m, history) = plan::hill_model(&plan.model)?;
+            let (m, history) = plan::plan_model(&plan.model)?;
             (
                 m,
-                plan.recordings.length_offset_mm,
+                plan.length_offset_mm()?,
                 plan.stimulus_activation()?,
                 history,
                 None,
@@ -725,9 +814,12 @@ pub fn validate(
         let (act, label, floor, clipped) = match &p.activation {
             ActivationSource::Invert(src) => {
                 plan.trial_ref(src, &table, "activation")?;
+                let Model::TwoElement(two) = &m else {
+                    return Err(invert_refused(&table, src, m.kind()));
+                };
                 if !inverted.contains_key(src) {
                     let inv = plan::invert(
-                        &m,
+                        two,
                         offset,
                         &data[src],
                         plan.recordings.smoothing_s,
@@ -842,6 +934,7 @@ pub fn validate(
             fit: fitted.as_ref().map(|f| f.report.clone()),
             trials: scores,
         },
+        model: m,
         fitted,
         predictions,
         inverted,
@@ -855,7 +948,9 @@ mod tests {
     #[test]
     fn fitted_file_round_trips_and_names_every_parameter() {
         let fitted = Fitted {
-            model: TwoElement::new(myolab_core::model::presets::cat_soleus()).unwrap(),
+            model: Model::TwoElement(
+                TwoElement::new(myolab_core::model::presets::cat_soleus()).unwrap(),
+            ),
             length_offset_mm: 64.0,
             activation: None,
             history: None,
@@ -884,7 +979,7 @@ mod tests {
         let l = load_fitted(&p).unwrap();
         let (m2, off) = (l.model, l.length_offset_mm);
         assert!(l.activation.is_none() && l.history.is_none());
-        assert_eq!(m2.params(), fitted.model.params());
+        assert_eq!(m2.parameters_json(), fitted.model.parameters_json());
         assert_eq!(off, 64.0);
         let table: toml::Table = toml::from_str(&text).unwrap();
         let params = table["model"]["parameters"].as_table().unwrap();

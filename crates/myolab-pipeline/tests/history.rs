@@ -168,7 +168,7 @@ fn the_enhancement_gain_is_recovered_from_active_stretches() {
     std::fs::write(&file, &text).unwrap();
     let back = myolab_pipeline::validate::load_fitted(&file).unwrap();
     assert_eq!(back.history, fitted.history);
-    assert_eq!(back.model.params(), fitted.model.params());
+    assert_eq!(back.model.parameters_json(), fitted.model.parameters_json());
     // a kind that does not match its tables is refused, naming both
     std::fs::write(
         &file,
