@@ -11,17 +11,20 @@
 //! - **trace** ([`TraceWindow`]): the model is integrated (RK4) through the window under the
 //!   recorded length from its equilibrium at the window's start, and every sample is
 //!   compared. This is for dynamic experiments such as quick releases or stretches, which
-//!   measure series elasticity.
+//!   measure series elasticity. A trace window recorded under an isotonic (servo) lever
+//!   ([`TraceBoundary::Isotonic`]) is integrated against the lever instead, and its length
+//!   is compared.
 //!
 //! Parameters are addressed by their names in [`TwoElementParams::NAMES`], plus
 //! `length_offset_mm`: the muscle-tendon length at the recording's zero of length (lever
 //! recordings give length changes about a reference, and where the reference sits on the
 //! force-length curve is itself a quantity to fit). The residual of a sample is
-//! `weight · (F_model − F_measured)` in newtons.
+//! `weight · (F_model − F_measured)` in newtons, or, in an isotonic window,
+//! `weight · (L_model − L_measured)` in millimetres (the weight converts between them).
 
 use crate::{levenberg_marquardt, Bound, Fit, FitError, Options, Residuals};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
-use myolab_core::boundary::Boundary;
+use myolab_core::boundary::{Boundary, ServoLever};
 use myolab_core::integrate::{Rk4, Sdirk2};
 use myolab_core::model::history::{HillEnhanced, HillTitin, History};
 use myolab_core::model::{MuscleModel, TwoElement, TwoElementParams};
@@ -82,6 +85,24 @@ impl TraceIntegrator {
     }
 }
 
+/// What holds the muscle during a trace window, and so what the window compares.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum TraceBoundary {
+    /// The lever in length control: the model follows the recorded length, and its force
+    /// (N) is compared with the recorded force.
+    #[default]
+    Length,
+    /// The isotonic servo lever of Blümel et al. (2012, section 2.4;
+    /// [`myolab_core::boundary::ServoLever`]): it holds the muscle at `set_length_mm` (mm, on
+    /// the recording's scale, before the offset) until the muscle's force exceeds
+    /// `threshold_n` (N), then yields at that force. The model's length (mm, on the same
+    /// scale) is compared with the recorded length.
+    Isotonic {
+        set_length_mm: f64,
+        threshold_n: f64,
+    },
+}
+
 /// Samples compared with a simulation through the window.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TraceWindow {
@@ -100,6 +121,19 @@ pub struct TraceWindow {
     /// The recording's mean is an estimate: its error (noise / √n) is carried into the
     /// standard errors ([`Residuals::estimated_offsets`]).
     pub rest_samples: usize,
+    /// Length control (the force compared) or an isotonic lever (the length compared).
+    pub boundary: TraceBoundary,
+}
+
+impl TraceWindow {
+    /// The recorded signal the window compares the model with: the force (N) under length
+    /// control, the length (mm, before the offset) under an isotonic lever.
+    pub fn observed(&self) -> &[f64] {
+        match self.boundary {
+            TraceBoundary::Length => &self.forces_n,
+            TraceBoundary::Isotonic { .. } => &self.lengths_mm,
+        }
+    }
 }
 
 /// A parameter to fit.
@@ -193,7 +227,7 @@ impl HillFit {
         }
         for w in &self.trace {
             let f = simulate_trace_with(m, offset, a.activation.as_ref(), a.history.as_ref(), w)?;
-            for (fm, fd) in f.iter().zip(&w.forces_n) {
+            for (fm, fd) in f.iter().zip(w.observed()) {
                 out(w.weight * (fm - fd));
             }
         }
@@ -298,8 +332,9 @@ pub struct Applied {
 /// The model's force at the window's sample times, integrated with the window's
 /// [`TraceIntegrator`] under the recorded length (linearly interpolated) from the equilibrium
 /// at the first sample, with the history element `history` beside the Hill model when given;
-/// with `rest_samples`, minus the mean force over the first `rest_samples` samples. (A model
-/// without a history element: [`crate::trace::simulate_window`].)
+/// with `rest_samples`, minus the mean force over the first `rest_samples` samples. Under an
+/// isotonic lever, the model's length instead ([`TraceWindow::observed`]). (A model without a
+/// history element: [`crate::trace::simulate_window`].)
 pub fn simulate_trace_with(
     m: &TwoElement,
     offset: f64,
@@ -308,8 +343,16 @@ pub fn simulate_trace_with(
     w: &TraceWindow,
 ) -> Result<Vec<f64>, String> {
     let (times, lengths, act) = window_inputs(offset, stimulus_activation, w)?;
-    let mut f = force_with_history(m, history, &times, &lengths, &act, w.integrator)
-        .map_err(|e| format!("{}: {e}", w.name))?;
+    let drive = Drive {
+        boundary: w.boundary,
+        offset_mm: offset,
+        times_s: &times,
+        lengths_mm: &lengths,
+        activation: &act,
+        integrator: w.integrator,
+    };
+    let mut f =
+        observed_with_history(m, history, &drive).map_err(|e| format!("{}: {e}", w.name))?;
     above_rest(w, &mut f);
     Ok(f)
 }
@@ -355,7 +398,7 @@ pub fn window_inputs(
 /// With the window's `rest_samples = n > 0`, the model's force `f` made force above its rest:
 /// minus its mean over the first `n` samples.
 pub fn above_rest(w: &TraceWindow, f: &mut [f64]) {
-    if w.rest_samples > 0 {
+    if w.rest_samples > 0 && w.boundary == TraceBoundary::Length {
         let n = w.rest_samples.min(f.len());
         let f0 = f[..n].iter().sum::<f64>() / n as f64;
         f.iter_mut().for_each(|v| *v -= f0);
@@ -387,6 +430,39 @@ impl HillBased<3> for HillEnhanced {
     }
 }
 
+/// How a window's model is driven: the boundary, the length offset (mm), the sample times
+/// (s, from 0), the muscle-tendon lengths (mm, offset included; followed under length
+/// control), the activation and the integrator.
+#[derive(Debug, Clone, Copy)]
+pub struct Drive<'a> {
+    pub boundary: TraceBoundary,
+    pub offset_mm: f64,
+    pub times_s: &'a [f64],
+    pub lengths_mm: &'a [f64],
+    pub activation: &'a ActivationSignal,
+    pub integrator: TraceIntegrator,
+}
+
+impl<'a> Drive<'a> {
+    /// The drive of a lever in length control: the model follows `lengths_mm` (mm,
+    /// muscle-tendon) at `times_s` (s, from 0).
+    pub fn length_control(
+        times_s: &'a [f64],
+        lengths_mm: &'a [f64],
+        activation: &'a ActivationSignal,
+        integrator: TraceIntegrator,
+    ) -> Self {
+        Drive {
+            boundary: TraceBoundary::Length,
+            offset_mm: 0.0,
+            times_s,
+            lengths_mm,
+            activation,
+            integrator,
+        }
+    }
+}
+
 /// [`force_at_samples`] of the Hill model `m`, with the history element `history` beside it
 /// when given: the one place that turns a [`History`] into its model.
 pub fn force_with_history(
@@ -397,14 +473,77 @@ pub fn force_with_history(
     act: &ActivationSignal,
     integrator: TraceIntegrator,
 ) -> Result<Vec<f64>, String> {
+    observed_with_history(
+        m,
+        history,
+        &Drive::length_control(times_s, lengths_mm, act, integrator),
+    )
+}
+
+/// What a window compares ([`sampled_observed`]) of the Hill model `m` with the history
+/// element `history` beside it when given, the activation checked against the capacity
+/// floor.
+pub fn observed_with_history(
+    m: &TwoElement,
+    history: Option<&History>,
+    d: &Drive<'_>,
+) -> Result<Vec<f64>, String> {
     match history {
-        None => force_at_samples_with(m, times_s, lengths_mm, act, integrator),
+        None => observed_hill(m, d),
         Some(History::Titin(h)) => HillTitin::new(*m.params(), *h)
             .map_err(|e| e.to_string())
-            .and_then(|x| force_at_samples_with(&x, times_s, lengths_mm, act, integrator)),
+            .and_then(|x| observed_hill(&x, d)),
         Some(History::Enhancement(h)) => HillEnhanced::new(*m.params(), *h)
             .map_err(|e| e.to_string())
-            .and_then(|x| force_at_samples_with(&x, times_s, lengths_mm, act, integrator)),
+            .and_then(|x| observed_hill(&x, d)),
+    }
+}
+
+/// [`sampled_observed`] of a Hill-based model, its activation checked against the capacity
+/// floor first.
+pub fn observed_hill<const N: usize, M: HillBased<N>>(
+    m: &M,
+    d: &Drive<'_>,
+) -> Result<Vec<f64>, String> {
+    let duration = *d.times_s.last().ok_or("no samples")?;
+    m.hill()
+        .check_activation_floor(d.activation.min_until(duration))
+        .map_err(|e| e.to_string())?;
+    sampled_observed(m, d)
+}
+
+/// Any model's signal that a window compares, at the sample times: under length control the
+/// force (N, [`sampled_force_n`]); under an isotonic lever the muscle-tendon length minus the
+/// offset (mm, on the recording's scale), integrated against the lever
+/// ([`myolab_core::boundary::ServoLever`], its threshold converted to the model's force unit)
+/// from the equilibrium at the set length.
+pub fn sampled_observed<const N: usize, M: MuscleModel<N>>(
+    m: &M,
+    d: &Drive<'_>,
+) -> Result<Vec<f64>, String> {
+    match d.boundary {
+        TraceBoundary::Length => {
+            sampled_force_n(m, d.times_s, d.lengths_mm, d.activation, d.integrator)
+        }
+        TraceBoundary::Isotonic {
+            set_length_mm,
+            threshold_n,
+        } => {
+            let lever = ServoLever::new(
+                d.offset_mm + set_length_mm,
+                threshold_n / m.force_unit().in_newtons(),
+            )
+            .map_err(|e| e.to_string())?;
+            let l = sampled_column(
+                m,
+                d.times_s,
+                &Boundary::Isotonic(lever),
+                d.activation,
+                d.integrator,
+                "length_mm",
+            )?;
+            Ok(l.into_iter().map(|x| x - d.offset_mm).collect())
+        }
     }
 }
 
@@ -430,11 +569,10 @@ pub fn force_at_samples_with<const N: usize, M: HillBased<N>>(
     act: &ActivationSignal,
     integrator: TraceIntegrator,
 ) -> Result<Vec<f64>, String> {
-    let duration = *times_s.last().ok_or("no samples")?;
-    m.hill()
-        .check_activation_floor(act.min_until(duration))
-        .map_err(|e| e.to_string())?;
-    sampled_force_n(m, times_s, lengths_mm, act, integrator)
+    observed_hill(
+        m,
+        &Drive::length_control(times_s, lengths_mm, act, integrator),
+    )
 }
 
 /// Any model's force (N, converted from the model's unit) at sample times `times_s`
@@ -448,15 +586,38 @@ pub fn sampled_force_n<const N: usize, M: MuscleModel<N>>(
     act: &ActivationSignal,
     integrator: TraceIntegrator,
 ) -> Result<Vec<f64>, String> {
-    let duration = *times_s.last().ok_or("no samples")?;
     let prog =
         LengthProgram::sampled(times_s.to_vec(), lengths_mm.to_vec()).map_err(|e| e.to_string())?;
-    let b = Boundary::LengthControlled(prog);
+    let unit = m.force_unit();
+    let f = sampled_column(
+        m,
+        times_s,
+        &Boundary::LengthControlled(prog),
+        act,
+        integrator,
+        &format!("force_{}", unit.suffix()),
+    )?;
+    let to_n = unit.in_newtons();
+    Ok(f.into_iter().map(|x| to_n * x).collect())
+}
+
+/// The simulation's column `column` at sample times `times_s` (from 0), the model held by
+/// `boundary` and driven by `act`, integrated with `integrator` from the equilibrium at the
+/// boundary's initial length and interpolated linearly from the integrator's grid.
+fn sampled_column<const N: usize, M: MuscleModel<N>>(
+    m: &M,
+    times_s: &[f64],
+    boundary: &Boundary,
+    act: &ActivationSignal,
+    integrator: TraceIntegrator,
+    column: &str,
+) -> Result<Vec<f64>, String> {
+    let duration = *times_s.last().ok_or("no samples")?;
     let rate = 1.0 / integrator.step_s();
     let proto = Protocol {
         activation: act,
         excitation: None,
-        boundary: &b,
+        boundary,
         duration_s: duration,
         output_rate_hz: rate,
     };
@@ -471,19 +632,14 @@ pub fn sampled_force_n<const N: usize, M: MuscleModel<N>>(
         ),
     }
     .map_err(|e| e.to_string())?;
-    let unit = m.force_unit();
-    let to_n = unit.in_newtons();
     let ts = sim.trace.column("time_s").expect("time column");
-    let fs = sim
-        .trace
-        .column(&format!("force_{}", unit.suffix()))
-        .expect("force column");
+    let ys = sim.trace.column(column).expect("a simulated column");
     Ok(times_s
         .iter()
         .map(|&t| {
             let k = ((t * rate) as usize).min(ts.len() - 2);
             let u = ((t - ts[k]) / (ts[k + 1] - ts[k])).clamp(0.0, 1.0);
-            to_n * (fs[k] + u * (fs[k + 1] - fs[k]))
+            ys[k] + u * (ys[k + 1] - ys[k])
         })
         .collect())
 }

@@ -5,11 +5,12 @@
 //! this way; plans, with their steady windows and history elements, use [`crate::hill`].
 //!
 //! The residual of a sample is `weight · (F_model − F_measured)` in newtons, whatever unit
-//! the model computes in (the four-element model's mN are converted).
+//! the model computes in (the four-element model's mN are converted), or under an isotonic
+//! lever `weight · (L_model − L_measured)` in millimetres ([`crate::hill::TraceBoundary`]).
 
 use crate::hill::{
-    above_rest, force_at_samples_with, rest_offsets, rmse_per_window, sampled_force_n,
-    window_inputs, FreeParameter, TraceIntegrator, TraceWindow, LENGTH_OFFSET,
+    above_rest, observed_hill, rest_offsets, rmse_per_window, sampled_observed, window_inputs,
+    Drive, FreeParameter, TraceIntegrator, TraceWindow, LENGTH_OFFSET,
 };
 use crate::{levenberg_marquardt, Bound, Fit, FitError, Options, Residuals};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
@@ -30,6 +31,10 @@ pub trait TraceModel: Sized + Sync {
     fn params(&self) -> &Self::Params;
     fn get(p: &Self::Params, name: &str) -> Option<f64>;
     fn field_mut<'a>(p: &'a mut Self::Params, name: &str) -> Option<&'a mut f64>;
+    /// What a window compares, under the drive `d` ([`crate::hill::sampled_observed`]): the
+    /// force (N) under length control, the length (mm, before the offset) under an
+    /// isotonic lever.
+    fn observed(&self, d: &Drive<'_>) -> Result<Vec<f64>, String>;
     /// The force (N) at `times_s` (from 0) under muscle-tendon lengths `lengths_mm` and
     /// activation `act`, from the equilibrium at the first sample.
     fn force_n(
@@ -38,7 +43,9 @@ pub trait TraceModel: Sized + Sync {
         lengths_mm: &[f64],
         act: &ActivationSignal,
         integrator: TraceIntegrator,
-    ) -> Result<Vec<f64>, String>;
+    ) -> Result<Vec<f64>, String> {
+        self.observed(&Drive::length_control(times_s, lengths_mm, act, integrator))
+    }
 }
 
 impl TraceModel for TwoElement {
@@ -60,14 +67,8 @@ impl TraceModel for TwoElement {
         p.field_mut(name)
     }
     /// With the activation checked against the capacity floor.
-    fn force_n(
-        &self,
-        times_s: &[f64],
-        lengths_mm: &[f64],
-        act: &ActivationSignal,
-        integrator: TraceIntegrator,
-    ) -> Result<Vec<f64>, String> {
-        force_at_samples_with(self, times_s, lengths_mm, act, integrator)
+    fn observed(&self, d: &Drive<'_>) -> Result<Vec<f64>, String> {
+        observed_hill(self, d)
     }
 }
 
@@ -92,19 +93,14 @@ impl TraceModel for FourElementMassless {
     fn field_mut<'a>(p: &'a mut FourElementParams, name: &str) -> Option<&'a mut f64> {
         p.field_mut(name)
     }
-    fn force_n(
-        &self,
-        times_s: &[f64],
-        lengths_mm: &[f64],
-        act: &ActivationSignal,
-        integrator: TraceIntegrator,
-    ) -> Result<Vec<f64>, String> {
-        sampled_force_n(self, times_s, lengths_mm, act, integrator)
+    fn observed(&self, d: &Drive<'_>) -> Result<Vec<f64>, String> {
+        sampled_observed(self, d)
     }
 }
 
 /// The model's force (N) through window `w` with the length offset and stimulus activation
-/// given; force above rest when the window says so ([`TraceWindow::rest_samples`]).
+/// given (its length, mm before the offset, under an isotonic lever); force above rest when
+/// the window says so ([`TraceWindow::rest_samples`]).
 pub fn simulate_window<M: TraceModel>(
     m: &M,
     offset_mm: f64,
@@ -113,7 +109,14 @@ pub fn simulate_window<M: TraceModel>(
 ) -> Result<Vec<f64>, String> {
     let (times, lengths, act) = window_inputs(offset_mm, Some(stimulus_activation), w)?;
     let mut f = m
-        .force_n(&times, &lengths, &act, w.integrator)
+        .observed(&Drive {
+            boundary: w.boundary,
+            offset_mm,
+            times_s: &times,
+            lengths_mm: &lengths,
+            activation: &act,
+            integrator: w.integrator,
+        })
         .map_err(|e| format!("{}: {e}", w.name))?;
     above_rest(w, &mut f);
     Ok(f)
@@ -167,7 +170,7 @@ impl<M: TraceModel> TraceFit<M> {
     ) -> Result<(), String> {
         for w in &self.trace {
             let f = simulate_window(m, *offset, act, w)?;
-            for (fm, fd) in f.iter().zip(&w.forces_n) {
+            for (fm, fd) in f.iter().zip(w.observed()) {
                 out(w.weight * (fm - fd));
             }
         }
@@ -239,6 +242,7 @@ mod tests {
             weight: 1.0,
             integrator: TraceIntegrator::Rk4 { step_s: 1e-4 },
             rest_samples: 50,
+            boundary: crate::hill::TraceBoundary::Length,
         }
     }
 

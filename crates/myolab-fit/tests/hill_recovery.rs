@@ -97,6 +97,7 @@ fn tetanic_trace(name: &str, r: &Rec, from_s: f64) -> TraceWindow {
         weight: 1.0,
         integrator: TraceIntegrator::Rk4 { step_s: 1e-4 },
         rest_samples: 0,
+        boundary: myolab_fit::hill::TraceBoundary::Length,
     }
 }
 

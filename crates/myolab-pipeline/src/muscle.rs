@@ -112,6 +112,7 @@ impl MuscleRecording {
             weight: 1.0,
             integrator,
             rest_samples: self.rest_samples,
+            boundary: myolab_fit::hill::TraceBoundary::Length,
         }
     }
 

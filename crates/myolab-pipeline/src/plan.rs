@@ -20,8 +20,8 @@ use myolab_core::model::two_element::Inversion;
 use myolab_core::model::{FourElementMassless, FourElementParams, TwoElement, TwoElementParams};
 use myolab_core::signal::smooth::savitzky_golay;
 use myolab_fit::hill::{
-    FreeParameter, HillFit, SteadyWindow, TraceActivation, TraceIntegrator, TraceWindow,
-    LENGTH_OFFSET,
+    FreeParameter, HillFit, SteadyWindow, TraceActivation, TraceBoundary, TraceIntegrator,
+    TraceWindow, LENGTH_OFFSET,
 };
 use myolab_fit::trace::{TraceFit, TraceModel};
 use myolab_fit::Bound;
@@ -185,6 +185,48 @@ pub struct WindowCfg {
     /// Use every n-th sample (default 1).
     #[serde(default)]
     pub every: Option<usize>,
+    /// The window was recorded under an isotonic (servo) lever, `{ threshold_force_n = F }`
+    /// or `{ threshold_force_mn = F }` (trace windows only): the model is held at the
+    /// window's first (smoothed) length until its force exceeds the threshold, then yields
+    /// at it, and its length is compared with the recorded length (residuals in mm).
+    #[serde(default)]
+    pub isotonic: Option<IsotonicCfg>,
+}
+
+/// The isotonic lever of a fit window: its threshold force, in N or in mN (one of the two),
+/// and the length it holds.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IsotonicCfg {
+    #[serde(default)]
+    pub threshold_force_n: Option<f64>,
+    #[serde(default)]
+    pub threshold_force_mn: Option<f64>,
+    /// The length the lever holds (mm, on the recording's scale). Default: the mean recorded
+    /// length before the window's first stimulus (the lever holds then), else the window's
+    /// first smoothed length.
+    #[serde(default)]
+    pub set_length_mm: Option<f64>,
+}
+
+impl IsotonicCfg {
+    /// The threshold (N): finite and positive, given once.
+    pub fn threshold_n(&self) -> std::result::Result<f64, String> {
+        let n = match (self.threshold_force_n, self.threshold_force_mn) {
+            (Some(n), None) => n,
+            (None, Some(mn)) => mn * 1e-3,
+            _ => {
+                return Err(
+                    "give exactly one of `threshold_force_n` and `threshold_force_mn`".into(),
+                )
+            }
+        };
+        if n.is_finite() && n > 0.0 {
+            Ok(n)
+        } else {
+            Err(format!("threshold {n} N: must be finite and positive"))
+        }
+    }
 }
 
 /// A fit window's activation: a constant (`activation = 1.0`), or the trial's stimuli through
@@ -750,7 +792,48 @@ impl Plan {
                 key: key.into(),
                 message,
             })?;
-            let name = format!("{} {}-{} s", w.trial, w.start_s, w.end_s);
+            let boundary = match (&w.isotonic, w.kind) {
+                (None, _) => TraceBoundary::Length,
+                (Some(_), WindowKind::Steady) => {
+                    return Err(ConfigError::new(
+                        &table,
+                        "isotonic",
+                        "applies to kind = \"trace\" windows: the lever's holding and yielding are simulated",
+                    )
+                    .into())
+                }
+                (Some(iso), WindowKind::Trace) => TraceBoundary::Isotonic {
+                    set_length_mm: iso.set_length_mm.unwrap_or_else(|| {
+                        // the samples at rest average the length channel's noise away: one
+                        // smoothed sample at the window's edge keeps enough of it to bias
+                        // the fit (measured: v_max 8 SE off at 0.005 mm of noise)
+                        let first = d.stimuli_s.iter().copied().find(|&t| t >= w.start_s);
+                        let rest: Vec<f64> = idx
+                            .iter()
+                            .filter(|&&k| first.is_some_and(|t| d.time_s[k] < t))
+                            .map(|&k| d.length_mm[k])
+                            .collect();
+                        if rest.len() >= 2 {
+                            rest.iter().sum::<f64>() / rest.len() as f64
+                        } else {
+                            d.smooth_length_mm[idx[0]]
+                        }
+                    }),
+                    threshold_n: iso
+                        .threshold_n()
+                        .map_err(|m| ConfigError::new(&table, "isotonic", m))?,
+                },
+            };
+            let name = match boundary {
+                TraceBoundary::Length => format!("{} {}-{} s", w.trial, w.start_s, w.end_s),
+                // its residuals are lengths: the name says so wherever the RMSE is shown
+                TraceBoundary::Isotonic { .. } => {
+                    format!(
+                        "{} {}-{} s (isotonic: length, mm)",
+                        w.trial, w.start_s, w.end_s
+                    )
+                }
+            };
             let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
             let level = match (&w.activation, w.kind) {
                 (WindowActivation::Level(a), _) => Some(*a),
@@ -811,13 +894,19 @@ impl Plan {
                     name,
                     activation,
                     times_s: pick(&d.time_s),
-                    lengths_mm: pick(&d.smooth_length_mm),
+                    // under length control the (smoothed) length drives the model; under an
+                    // isotonic lever the raw length is what the model is compared with
+                    lengths_mm: match boundary {
+                        TraceBoundary::Length => pick(&d.smooth_length_mm),
+                        TraceBoundary::Isotonic { .. } => pick(&d.length_mm),
+                    },
                     forces_n: pick(&d.force_n),
                     weight: w.weight,
                     integrator: TraceIntegrator::Rk4 {
                         step_s: self.recordings.step_s,
                     },
                     rest_samples: 0,
+                    boundary,
                 }),
             }
         }

@@ -478,6 +478,7 @@ pub fn estimate(trials: &[Trial], rec: &[Recorded]) -> Result<Estimated, String>
             weight: 1.0,
             integrator: TraceIntegrator::Rk4 { step_s: 1e-4 },
             rest_samples: 0,
+            boundary: myolab_fit::hill::TraceBoundary::Length,
         }
     };
     let free = |name: &str, bound: Bound, initial: f64| FreeParameter {

@@ -1,0 +1,362 @@
+//! Plans whose fit windows were recorded under an isotonic (servo) lever (`[[fit.window]]
+//! isotonic = { threshold_force_n = F }`): the model is simulated against the lever and its
+//! length compared with the recorded length. The truth is simulated here by
+//! `myolab_core::simulate` directly, ten times finer than the plan integrates, so the lever's
+//! holding, yielding and return are not the fit's own code grading itself.
+
+use myolab_core::activation::{StimulusActivation, StimulusDynamics};
+use myolab_core::boundary::{Boundary, ServoLever};
+use myolab_core::integrate::Rk4;
+use myolab_core::model::{presets, MuscleModel, TwoElement, TwoElementParams};
+use myolab_core::simulate::{simulate, Protocol};
+use myolab_pipeline::plan::plan_dir;
+use myolab_pipeline::validate::{load_plan, validate, ModelSource};
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use std::path::{Path, PathBuf};
+
+const RATE_HZ: f64 = 2000.0;
+const FORCE_NOISE_N: f64 = 0.02;
+const LENGTH_NOISE_MM: f64 = 0.005;
+
+/// The cat-soleus preset with F_max 20 N (preset 25) and v_max 6 l_opt/s (preset 4.65),
+/// driven through a first-order activation (12 and 40 ms, active state 4 ms, delay 3 ms); the
+/// recordings' zero of length 65 mm of muscle-tendon length.
+fn truth() -> (TwoElement, StimulusActivation, f64) {
+    let p = TwoElementParams {
+        f_max_n: 20.0,
+        v_max_lopt_per_s: 6.0,
+        ..presets::cat_soleus()
+    };
+    let act = StimulusActivation::new(
+        StimulusDynamics::FirstOrder {
+            tau_act_s: 0.012,
+            tau_deact_s: 0.04,
+        },
+        0.003,
+        0.004,
+    )
+    .unwrap();
+    (TwoElement::new(p).unwrap(), act, 65.0)
+}
+
+/// A 0.6 s recording at 2 kHz of `model` held by `boundary` under a 100 Hz train of 30
+/// stimuli from 0.05 s, with noise of SD `force_noise_n` on force and `length_noise_mm` on
+/// length, as a CSV in `dir`.
+fn record<const N: usize, M: MuscleModel<N>>(
+    dir: &Path,
+    name: &str,
+    model: &M,
+    act: &StimulusActivation,
+    offset_mm: f64,
+    boundary: &Boundary,
+    (force_noise_n, length_noise_mm, seed): (f64, f64, u64),
+) -> PathBuf {
+    let stimuli: Vec<f64> = (0..30).map(|k| 0.05 + k as f64 / 100.0).collect();
+    let signal = act.signal(&stimuli).unwrap();
+    let sim = simulate(
+        model,
+        &mut Rk4::new(1e-5).unwrap(),
+        &Protocol {
+            activation: &signal,
+            excitation: None,
+            boundary,
+            duration_s: 0.6,
+            output_rate_hz: RATE_HZ,
+        },
+    )
+    .unwrap();
+    let t = sim.trace.column("time_s").unwrap();
+    let l = sim.trace.column("length_mm").unwrap();
+    let (_, f) = sim.trace.column_starting("force_").unwrap();
+    let to_n = model.force_unit().in_newtons();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let (fn_, ln) = (
+        Normal::new(0.0, force_noise_n).unwrap(),
+        Normal::new(0.0, length_noise_mm).unwrap(),
+    );
+    let ks: Vec<usize> = stimuli
+        .iter()
+        .map(|s| (s * RATE_HZ).round() as usize)
+        .collect();
+    let mut s = String::from("time (s),length (mm),force (N),stimulus\n");
+    for k in 0..t.len() {
+        s.push_str(&format!(
+            "{:.6},{:.6},{:.6},{}\n",
+            t[k],
+            l[k] - offset_mm + ln.sample(&mut rng),
+            to_n * f[k] + fn_.sample(&mut rng),
+            u8::from(ks.contains(&k))
+        ));
+    }
+    let p = dir.join(format!("{name}.csv"));
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+/// An isometric tetanus at the zero of length and tetani against the lever at 4 and 10 N
+/// (a fifth and a half of F_max: the muscle shortens at two speeds). The isometric one has no
+/// length noise: under length control a lever's length follows its command, and the noise
+/// of a length channel would pass through the stiff tendon into that window's force (about
+/// 35 N/mm; docs/validation.md), which is not what this test is about.
+fn recordings(dir: &Path) -> Vec<(String, PathBuf, Option<f64>)> {
+    let (m, act, offset) = truth();
+    let mut out = vec![(
+        "isometric".to_string(),
+        record(
+            dir,
+            "isometric",
+            &m,
+            &act,
+            offset,
+            &Boundary::isometric(offset).unwrap(),
+            (FORCE_NOISE_N, 0.0, 1),
+        ),
+        None,
+    )];
+    for (seed, load) in [(2, 4.0), (3, 10.0)] {
+        let name = format!("isotonic-{load}N");
+        let lever = Boundary::Isotonic(ServoLever::new(offset, load).unwrap());
+        let p = record(
+            dir,
+            &name,
+            &m,
+            &act,
+            offset,
+            &lever,
+            (FORCE_NOISE_N, LENGTH_NOISE_MM, seed),
+        );
+        out.push((name, p, Some(load)));
+    }
+    out
+}
+
+/// A plan fitting F_max and v_max (from the preset's 25 N and 4.65 l_opt/s) to the
+/// isometric tetanus (force) and the isotonic ones (length, weighted by the ratio of the
+/// noises so that every residual counts alike), the activation fixed at the truth.
+fn plan(dir: &Path, files: &[(String, PathBuf, Option<f64>)], isotonic: &str) -> PathBuf {
+    let mut text = String::from(
+        "[model]\nkind = \"two_element\"\n[recordings]\nlength_offset_mm = 65.0\nsmoothing_s = 0.01\n\
+         [activation]\nkind = \"first_order\"\ntau_act_s = 0.012\ntau_deact_s = 0.04\npulse_width_s = 0.004\nemd_s = 0.003\n",
+    );
+    for (name, f, _) in files {
+        text.push_str(&format!(
+            "[[trial]]\nname = \"{name}\"\nfile = {:?}\n",
+            f.display().to_string()
+        ));
+    }
+    text.push_str(
+        "[fit]\nparameter = [\n  { name = \"f_max_n\", positive = true },\n  { name = \"v_max_lopt_per_s\", positive = true },\n]\n",
+    );
+    let weight = FORCE_NOISE_N / LENGTH_NOISE_MM;
+    for (name, _, load) in files {
+        text.push_str(&format!(
+            "[[fit.window]]\ntrial = \"{name}\"\nstart_s = 0.0\nend_s = 0.6\nkind = \"trace\"\nactivation = {{ fit = \"first_order\" }}\n"
+        ));
+        if let Some(load) = load {
+            text.push_str(&format!(
+                "weight = {weight}\nisotonic = {{ {} }}\n",
+                isotonic.replace("LOAD", &load.to_string())
+            ));
+        }
+    }
+    text.push_str("[[predict]]\ntrial = \"isometric\"\nactivation = { fit = \"first_order\" }\n");
+    let p = dir.join("isotonic.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn isotonic_windows_recover_the_shortening_speed_from_the_lever_s_length() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = recordings(dir.path());
+    let path = plan(dir.path(), &files, "threshold_force_n = LOAD");
+    fit_and_check(
+        &path,
+        ("isotonic-4N", "isotonic-10N", 0.5),
+        &[("f_max_n", 20.0), ("v_max_lopt_per_s", 6.0)],
+        (FORCE_NOISE_N, LENGTH_NOISE_MM),
+    );
+}
+
+/// Fit the plan at `path` and check it: the muscle shortens more under the `light` trial's
+/// load than under the `heavy` one's, by more than `least` mm; each estimate within 3 SE of
+/// its truth; each window's RMS residual within 10 % of its noise (force in N, length in mm:
+/// `noise`); both isotonic windows named as such.
+fn fit_and_check(
+    path: &Path,
+    (light, heavy, least): (&str, &str, f64),
+    truths: &[(&str, f64)],
+    (force_noise, length_noise): (f64, f64),
+) {
+    let (plan, _) = load_plan(path).unwrap();
+    let (data, _) = plan.load_trials(&plan_dir(path)).unwrap();
+    let shortening = |name: &str| {
+        let d = &data[name];
+        d.smooth_length_mm[0]
+            - d.smooth_length_mm
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min)
+    };
+    let (l, h) = (shortening(light), shortening(heavy));
+    eprintln!("shortening: {l:.3} mm in {light}, {h:.3} mm in {heavy}");
+    assert!(l > h && h > least, "{l} {h}");
+    let run = validate(&plan, path, &data, ModelSource::Plan, false).unwrap();
+    let report = run.validation.fit.as_ref().unwrap();
+    assert!(report.converged && report.problems.is_empty(), "{report:?}");
+    for &(name, truth) in truths {
+        let e = report.estimates.iter().find(|e| e.name == name).unwrap();
+        let z = (e.value - truth) / e.std_error;
+        eprintln!(
+            "{name}: {} ± {} (truth {truth}, start {}, z = {z:.2})",
+            e.value, e.std_error, e.initial
+        );
+        assert!(z.abs() < 3.0, "{name}: z = {z}");
+    }
+    for w in &report.windows {
+        eprintln!("{}: RMS residual {}", w.window, w.rmse_n);
+        let noise = if w.window.contains("(isotonic: length, mm)") {
+            length_noise
+        } else {
+            force_noise
+        };
+        assert!(
+            (w.rmse_n / noise - 1.0).abs() < 0.1,
+            "{}: {}",
+            w.window,
+            w.rmse_n
+        );
+    }
+    let isotonic = report
+        .windows
+        .iter()
+        .filter(|w| w.window.contains("isotonic"));
+    assert_eq!(isotonic.count(), 2);
+}
+
+#[test]
+fn an_isotonic_threshold_may_be_given_in_mn_and_is_refused_where_it_does_not_apply() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = recordings(dir.path());
+    // in mN: the same fit as in N
+    let fit_with = |isotonic: &str| {
+        let path = plan(dir.path(), &files, isotonic);
+        let (plan, _) = load_plan(&path).unwrap();
+        let (data, _) = plan.load_trials(&plan_dir(&path)).unwrap();
+        validate(&plan, &path, &data, ModelSource::Plan, false)
+            .map(|r| r.validation.fit.unwrap().estimates[1].value)
+            .map_err(|e| {
+                let text = std::fs::read_to_string(&path).unwrap();
+                myolab_pipeline::locate(&path, &text, e).to_string()
+            })
+    };
+    let n = fit_with("threshold_force_n = LOAD").unwrap();
+    let mn = fit_with("threshold_force_mn = LOAD000").unwrap();
+    assert!((n - mn).abs() < 1e-9 * n, "{n} {mn}");
+    for (isotonic, says) in [
+        (
+            "threshold_force_n = LOAD, threshold_force_mn = LOAD000",
+            "[fit.window.1] `isotonic`: give exactly one of `threshold_force_n` and `threshold_force_mn`",
+        ),
+        (
+            "threshold_force_n = -LOAD",
+            "[fit.window.1] `isotonic`: threshold -4 N: must be finite and positive",
+        ),
+    ] {
+        let e = fit_with(isotonic).unwrap_err();
+        assert!(e.contains(says), "{says}\n  got: {e}");
+        assert!(e.contains(".toml:"), "located: {e}");
+    }
+    // a steady window is compared with the steady state under length control
+    let path = plan(dir.path(), &files, "threshold_force_n = LOAD");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let steady = text.replacen(
+        "trial = \"isotonic-4N\"\nstart_s = 0.0\nend_s = 0.6\nkind = \"trace\"\nactivation = { fit = \"first_order\" }",
+        "trial = \"isotonic-4N\"\nstart_s = 0.0\nend_s = 0.6\nkind = \"steady\"\nactivation = 1.0",
+        1,
+    );
+    assert_ne!(steady, text);
+    std::fs::write(&path, &steady).unwrap();
+    let (plan, _) = load_plan(&path).unwrap();
+    let (data, _) = plan.load_trials(&plan_dir(&path)).unwrap();
+    let e = validate(&plan, &path, &data, ModelSource::Plan, false).unwrap_err();
+    let e = myolab_pipeline::locate(&path, &steady, e).to_string();
+    assert!(
+        e.contains("[fit.window.1] `isotonic`: applies to kind = \"trace\" windows"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_four_element_model_is_fitted_to_isotonic_recordings_too() {
+    // Blümel et al.'s muscle against their lever: stick-insect muscle A (massless) with
+    // F_max 80 mN and a v_max scale of 55 mm/s (preset 100 mN and 40 mm/s), low-pass
+    // activation (τ 40 ms, active state 5 ms, delay 3 ms); an isometric tetanus at the CE's
+    // optimum and tetani against 20 and 40 mN; 0.5 mN and 0.5 µm of noise
+    use myolab_core::element::ActivationDependent;
+    use myolab_fit::trace::TraceModel;
+    let mut p = presets::stick_insect('A').unwrap();
+    p.f_max_mn = 80.0;
+    p.v_max_scale_mm_per_s = 55.0;
+    let offset = myolab_core::element::force_length::BluemelForceLength::new(p.curv_omega)
+        .unwrap()
+        .at_activation(1.0)
+        .optimal_length_mm();
+    let m: myolab_core::model::FourElementMassless = TraceModel::build(p).unwrap();
+    let act =
+        StimulusActivation::new(StimulusDynamics::LowPass { tau_s: 0.04 }, 0.003, 0.005).unwrap();
+    let (force_noise, length_noise) = (5e-4, 5e-4);
+    let dir = tempfile::tempdir().unwrap();
+    let iso = record(
+        dir.path(),
+        "isometric",
+        &m,
+        &act,
+        offset,
+        &Boundary::isometric(offset).unwrap(),
+        (force_noise, 0.0, 11),
+    );
+    let mut text = format!(
+        "[model]\nkind = \"four_element_massless\"\n[recordings]\nlength_offset_mm = {offset}\nsmoothing_s = 0.01\n\
+         [activation]\nkind = \"low_pass\"\ntau_s = 0.04\npulse_width_s = 0.005\nemd_s = 0.003\n\
+         [[trial]]\nname = \"isometric\"\nfile = {:?}\n",
+        iso.display().to_string()
+    );
+    for (seed, load_mn) in [(12, 20.0), (13, 40.0)] {
+        // the lever's threshold in the model's unit (mN)
+        let lever = Boundary::Isotonic(ServoLever::new(offset, load_mn).unwrap());
+        let f = record(
+            dir.path(),
+            &format!("isotonic-{load_mn}mN"),
+            &m,
+            &act,
+            offset,
+            &lever,
+            (force_noise, length_noise, seed),
+        );
+        text.push_str(&format!(
+            "[[trial]]\nname = \"isotonic-{load_mn}mN\"\nfile = {:?}\n",
+            f.display().to_string()
+        ));
+    }
+    text.push_str(
+        "[fit]\nparameter = [\n  { name = \"f_max_mn\", positive = true },\n  { name = \"v_max_scale_mm_per_s\", positive = true },\n]\n\
+         [[fit.window]]\ntrial = \"isometric\"\nstart_s = 0.0\nend_s = 0.6\nkind = \"trace\"\nactivation = { fit = \"low_pass\" }\n",
+    );
+    for load_mn in [20.0, 40.0] {
+        text.push_str(&format!(
+            "[[fit.window]]\ntrial = \"isotonic-{load_mn}mN\"\nstart_s = 0.0\nend_s = 0.6\nkind = \"trace\"\nactivation = {{ fit = \"low_pass\" }}\nweight = {}\nisotonic = {{ threshold_force_mn = {load_mn} }}\n",
+            force_noise / length_noise
+        ));
+    }
+    text.push_str("[[predict]]\ntrial = \"isometric\"\nactivation = { fit = \"low_pass\" }\n");
+    let path = dir.path().join("plan.toml");
+    std::fs::write(&path, text).unwrap();
+    fit_and_check(
+        &path,
+        ("isotonic-20mN", "isotonic-40mN", 20.0 * length_noise),
+        &[("f_max_mn", 80.0), ("v_max_scale_mm_per_s", 55.0)],
+        (force_noise, length_noise),
+    );
+}
