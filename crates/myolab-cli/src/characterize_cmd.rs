@@ -197,6 +197,7 @@ fn figure(title: &str, p: &Predicted, r: &MuscleRecording) -> Figure {
         predicted: &p.predicted_n,
         length_axis: "length (mm)",
         length_mm: &p.length_mm,
+        predicted_length_mm: None,
         activation: Some(&p.activation),
         stimuli: &r.stimuli_s,
         shaded: &[],

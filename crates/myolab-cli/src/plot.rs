@@ -45,6 +45,8 @@ pub struct Prediction<'a> {
     pub predicted: &'a [f64],
     pub length_axis: &'a str,
     pub length_mm: &'a [f64],
+    /// The model's length, when it predicts one (against an isotonic lever).
+    pub predicted_length_mm: Option<&'a [f64]>,
     pub activation: Option<&'a [f64]>,
     /// Stimulus times, ticked on the activation panel.
     pub stimuli: &'a [f64],
@@ -81,11 +83,24 @@ impl Prediction<'_> {
                 Panel::new(format!("model − measured ({unit})"))
                     .with(Series::new("error", t.clone(), err).color("#CC79A7")),
             )
-            .with(
-                Panel::new(self.length_axis).with(
-                    Series::new("length", t.clone(), self.length_mm.to_vec()).color("#0072B2"),
-                ),
-            );
+            .with({
+                let measured = if self.predicted_length_mm.is_some() {
+                    "measured length"
+                } else {
+                    "length"
+                };
+                let mut panel = Panel::new(self.length_axis).with(
+                    Series::new(measured, t.clone(), self.length_mm.to_vec()).color("#0072B2"),
+                );
+                if let Some(l) = self.predicted_length_mm {
+                    panel = panel.with(
+                        Series::new(self.model, t.clone(), l.to_vec())
+                            .color("#D55E00")
+                            .width(1.8),
+                    );
+                }
+                panel
+            });
         if let Some(a) = self.activation.filter(|a| a.iter().any(|&x| x != 0.0)) {
             let mut panel = Panel::new("activation (0-1)")
                 .with(Series::new("activation", t, a.to_vec()).color("#009E73"));

@@ -67,7 +67,12 @@ fn print_report(r: &FitReport) {
         }
     }
     for w in &r.windows {
-        println!("  window {:<28} RMS {:.4} N", w.window, w.rmse_n);
+        let unit = if w.window.ends_with(plan::ISOTONIC_WINDOW) {
+            "mm"
+        } else {
+            "N"
+        };
+        println!("  window {:<28} RMS {:.4} {unit}", w.window, w.rmse_n);
     }
     for p in &r.problems {
         println!("  PROBLEM {p}");
@@ -138,7 +143,7 @@ pub fn fit_cmd(
                     ),
                     fitted.model.label(),
                     d,
-                    &pred,
+                    (&pred, None),
                     Some(&act),
                     &shaded,
                 );
@@ -172,14 +177,15 @@ pub fn fit_cmd(
     Ok(())
 }
 
-/// Measured and predicted force with the error trace and the length; the activation when
-/// there is one (a passive trial's is 0 throughout and gets no panel); `shaded` spans
-/// (label, start, end) in seconds, drawn across every panel.
+/// Measured and predicted force with the error trace and the length (with the predicted
+/// length of an isotonic trial: `pred.1`); the activation when there is one (a passive
+/// trial's is 0 throughout and gets no panel); `shaded` spans (label, start, end) in
+/// seconds, drawn across every panel.
 fn trial_figure(
     title: &str,
     model: &str,
     d: &TrialData,
-    pred: &[f64],
+    pred: (&[f64], Option<&[f64]>),
     act: Option<&[f64]>,
     shaded: &[(String, f64, f64)],
 ) -> Figure {
@@ -189,9 +195,10 @@ fn trial_figure(
         force_axis: "force (N)",
         measured: &d.force_n,
         model,
-        predicted: pred,
+        predicted: pred.0,
         length_axis: "length change (mm)",
         length_mm: &d.length_mm,
+        predicted_length_mm: pred.1,
         activation: act,
         stimuli: &[],
         shaded,
@@ -247,9 +254,14 @@ pub fn validate_cmd(
         } else {
             vec![]
         };
+        let of = if score.rmse_mm.is_some() {
+            " of shortening"
+        } else {
+            ""
+        };
         let fig = trial_figure(
             &format!(
-                "{}: percent RMS {:.1} %, NRMSD {:.1} % (activation {})",
+                "{}: percent RMS{of} {:.1} %, NRMSD {:.1} % (activation {})",
                 trial_title(&plan, &p.trial),
                 score.percent_rms,
                 score.nrmsd,
@@ -257,7 +269,7 @@ pub fn validate_cmd(
             ),
             run.model.label(),
             d,
-            &pred.force_n,
+            (&pred.force_n, pred.length_mm.as_deref()),
             Some(&pred.activation),
             &shade,
         );
@@ -265,7 +277,7 @@ pub fn validate_cmd(
         write_prediction(
             &out.join(format!("{}.csv", file_stem(&p.trial))),
             d,
-            &pred.force_n,
+            (&pred.force_n, pred.length_mm.as_deref()),
             &pred.activation,
         )?;
     }
@@ -287,10 +299,16 @@ pub fn validate_cmd(
             print_report(r);
         }
         for s in &v.trials {
-            println!(
-                "  {:<10} percent RMS {:>6.2} %  NRMSD {:>6.2} %  RMSE {:.3} N  ({})",
-                s.name, s.percent_rms, s.nrmsd, s.rmse_n, s.activation
-            );
+            match s.rmse_mm {
+                None => println!(
+                    "  {:<10} percent RMS {:>6.2} %  NRMSD {:>6.2} %  RMSE {:.3} N  ({})",
+                    s.name, s.percent_rms, s.nrmsd, s.rmse_n, s.activation
+                ),
+                Some(mm) => println!(
+                    "  {:<10} shortening: percent RMS {:>6.2} %  NRMSD {:>6.2} %  RMSE {:.4} mm; force RMSE {:.3} N  ({})",
+                    s.name, s.percent_rms, s.nrmsd, mm, s.rmse_n, s.activation
+                ),
+            }
         }
         println!("-> {}", target.display());
     }
@@ -305,11 +323,23 @@ fn write_activation(path: &Path, inv: &Inverted) -> Result<()> {
     Ok(write_string_atomic(path, &s)?)
 }
 
-fn write_prediction(path: &Path, d: &TrialData, pred: &[f64], act: &[f64]) -> Result<()> {
+/// A prediction's trace: the recording, the predicted force and activation, and for an
+/// isotonic trial the predicted length (a last column).
+fn write_prediction(
+    path: &Path,
+    d: &TrialData,
+    (pred, pred_length): (&[f64], Option<&[f64]>),
+    act: &[f64],
+) -> Result<()> {
     let mut s =
-        String::from("time_s,length_mm,measured_force_N,predicted_force_N,error_N,activation\n");
+        String::from("time_s,length_mm,measured_force_N,predicted_force_N,error_N,activation");
+    s.push_str(if pred_length.is_some() {
+        ",predicted_length_mm\n"
+    } else {
+        "\n"
+    });
     for k in 0..d.time_s.len() {
-        writeln!(
+        write!(
             s,
             "{},{},{},{},{},{}",
             d.time_s[k],
@@ -320,16 +350,23 @@ fn write_prediction(path: &Path, d: &TrialData, pred: &[f64], act: &[f64]) -> Re
             act[k]
         )
         .expect("string write");
+        match pred_length {
+            Some(l) => writeln!(s, ",{}", l[k]),
+            None => writeln!(s),
+        }
+        .expect("string write");
     }
     Ok(write_string_atomic(path, &s)?)
 }
 
 fn summary_csv(v: &Validation) -> String {
-    let mut s = String::from("trial,activation,percent_rms,nrmsd,rmse_N,samples,start_s,end_s\n");
+    let mut s = String::from(
+        "trial,activation,percent_rms,nrmsd,rmse_N,samples,start_s,end_s,compared,rmse_mm\n",
+    );
     for t in &v.trials {
         writeln!(
             s,
-            "{},{},{:.4},{:.4},{:.5},{},{},{}",
+            "{},{},{:.4},{:.4},{:.5},{},{},{},{},{}",
             t.name,
             t.activation,
             t.percent_rms,
@@ -337,7 +374,9 @@ fn summary_csv(v: &Validation) -> String {
             t.rmse_n,
             t.samples,
             t.window_s[0],
-            t.window_s[1]
+            t.window_s[1],
+            t.compared,
+            t.rmse_mm.map_or(String::new(), |x| format!("{x:.5}"))
         )
         .expect("string write");
     }
@@ -389,9 +428,14 @@ fn summary_md(v: &Validation, plan: &Plan, notes: &[String]) -> String {
     }
     s.push_str("## Predictions\n\n| trial | activation | percent RMS (eq. 2) | NRMSD | RMSE (N) | plot |\n|---|---|---|---|---|---|\n");
     for t in &v.trials {
+        // an isotonic trial is scored on its shortening: said in its cells
+        let (of, mm) = match t.rmse_mm {
+            Some(x) => (" of shortening", format!(" ({x:.4} mm of shortening)")),
+            None => ("", String::new()),
+        };
         writeln!(
             s,
-            "| {} | {} | {:.2} % | {:.2} % | {:.3} | [{}]({}) |",
+            "| {} | {} | {:.2} %{of} | {:.2} %{of} | {:.3}{mm} | [{}]({}) |",
             trial_title(plan, &t.name),
             t.activation,
             t.percent_rms,

@@ -337,17 +337,12 @@ fn given_values_are_kept_and_bad_ones_refused_before_anything_is_written() {
 /// offset characterize assumes for it).
 fn four_element_stretch(path: &std::path::Path) -> (f64, f64) {
     use myolab_core::activation::ActivationSignal;
-    use myolab_core::element::force_length::BluemelForceLength;
-    use myolab_core::element::ActivationDependent;
     use myolab_fit::trace::TraceModel;
     let mut p = myolab_core::model::presets::stick_insect('A').unwrap();
     p.k1_un = 2.0;
     p.k2_per_mm = 4.5;
     let m = myolab_core::model::FourElement::new(p).unwrap().massless();
-    let rest = BluemelForceLength::new(p.curv_omega)
-        .unwrap()
-        .at_activation(1.0)
-        .optimal_length_mm();
+    let rest = p.optimal_ce_length_mm().unwrap();
     let t: Vec<f64> = (0..=2000).map(|k| k as f64 * 1e-3).collect();
     let l: Vec<f64> = t.iter().map(|&x| 0.5 * (x - 0.5).clamp(0.0, 1.0)).collect();
     let lm: Vec<f64> = l.iter().map(|x| rest + x).collect();

@@ -480,6 +480,31 @@ pub fn force_with_history(
     )
 }
 
+/// A computation on a Hill-based model of any state size: [`with_history`] runs it on the
+/// two-element model alone or with its history element, the one place that turns a
+/// [`History`] into its model.
+pub trait HillTask {
+    type Output;
+    fn run<const N: usize, M: HillBased<N>>(&self, m: &M) -> Result<Self::Output, String>;
+}
+
+/// Run `task` on the Hill model `m`, with the history element `history` beside it when given.
+pub fn with_history<T: HillTask>(
+    m: &TwoElement,
+    history: Option<&History>,
+    task: &T,
+) -> Result<T::Output, String> {
+    match history {
+        None => task.run(m),
+        Some(History::Titin(h)) => HillTitin::new(*m.params(), *h)
+            .map_err(|e| e.to_string())
+            .and_then(|x| task.run(&x)),
+        Some(History::Enhancement(h)) => HillEnhanced::new(*m.params(), *h)
+            .map_err(|e| e.to_string())
+            .and_then(|x| task.run(&x)),
+    }
+}
+
 /// What a window compares ([`sampled_observed`]) of the Hill model `m` with the history
 /// element `history` beside it when given, the activation checked against the capacity
 /// floor.
@@ -488,15 +513,43 @@ pub fn observed_with_history(
     history: Option<&History>,
     d: &Drive<'_>,
 ) -> Result<Vec<f64>, String> {
-    match history {
-        None => observed_hill(m, d),
-        Some(History::Titin(h)) => HillTitin::new(*m.params(), *h)
-            .map_err(|e| e.to_string())
-            .and_then(|x| observed_hill(&x, d)),
-        Some(History::Enhancement(h)) => HillEnhanced::new(*m.params(), *h)
-            .map_err(|e| e.to_string())
-            .and_then(|x| observed_hill(&x, d)),
+    struct Observed<'a, 'b>(&'a Drive<'b>);
+    impl HillTask for Observed<'_, '_> {
+        type Output = Vec<f64>;
+        fn run<const N: usize, M: HillBased<N>>(&self, m: &M) -> Result<Vec<f64>, String> {
+            observed_hill(m, self.0)
+        }
     }
+    with_history(m, history, &Observed(d))
+}
+
+/// [`sampled_lever`] of the Hill model `m` with the history element `history` beside it when
+/// given, the activation checked against the capacity floor.
+pub fn lever_with_history(
+    m: &TwoElement,
+    history: Option<&History>,
+    d: &Drive<'_>,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    struct Lever<'a, 'b>(&'a Drive<'b>);
+    impl HillTask for Lever<'_, '_> {
+        type Output = (Vec<f64>, Vec<f64>);
+        fn run<const N: usize, M: HillBased<N>>(
+            &self,
+            m: &M,
+        ) -> Result<(Vec<f64>, Vec<f64>), String> {
+            check_floor(m, self.0)?;
+            sampled_lever(m, self.0)
+        }
+    }
+    with_history(m, history, &Lever(d))
+}
+
+/// The drive's activation against the Hill model's capacity floor.
+fn check_floor<const N: usize, M: HillBased<N>>(m: &M, d: &Drive<'_>) -> Result<(), String> {
+    let duration = *d.times_s.last().ok_or("no samples")?;
+    m.hill()
+        .check_activation_floor(d.activation.min_until(duration))
+        .map_err(|e| e.to_string())
 }
 
 /// [`sampled_observed`] of a Hill-based model, its activation checked against the capacity
@@ -505,18 +558,12 @@ pub fn observed_hill<const N: usize, M: HillBased<N>>(
     m: &M,
     d: &Drive<'_>,
 ) -> Result<Vec<f64>, String> {
-    let duration = *d.times_s.last().ok_or("no samples")?;
-    m.hill()
-        .check_activation_floor(d.activation.min_until(duration))
-        .map_err(|e| e.to_string())?;
+    check_floor(m, d)?;
     sampled_observed(m, d)
 }
 
 /// Any model's signal that a window compares, at the sample times: under length control the
-/// force (N, [`sampled_force_n`]); under an isotonic lever the muscle-tendon length minus the
-/// offset (mm, on the recording's scale), integrated against the lever
-/// ([`myolab_core::boundary::ServoLever`], its threshold converted to the model's force unit)
-/// from the equilibrium at the set length.
+/// force (N, [`sampled_force_n`]); under an isotonic lever the length ([`sampled_lever`]).
 pub fn sampled_observed<const N: usize, M: MuscleModel<N>>(
     m: &M,
     d: &Drive<'_>,
@@ -525,26 +572,42 @@ pub fn sampled_observed<const N: usize, M: MuscleModel<N>>(
         TraceBoundary::Length => {
             sampled_force_n(m, d.times_s, d.lengths_mm, d.activation, d.integrator)
         }
-        TraceBoundary::Isotonic {
-            set_length_mm,
-            threshold_n,
-        } => {
-            let lever = ServoLever::new(
-                d.offset_mm + set_length_mm,
-                threshold_n / m.force_unit().in_newtons(),
-            )
-            .map_err(|e| e.to_string())?;
-            let l = sampled_column(
-                m,
-                d.times_s,
-                &Boundary::Isotonic(lever),
-                d.activation,
-                d.integrator,
-                "length_mm",
-            )?;
-            Ok(l.into_iter().map(|x| x - d.offset_mm).collect())
-        }
+        TraceBoundary::Isotonic { .. } => Ok(sampled_lever(m, d)?.0),
     }
+}
+
+/// Any model against the drive's isotonic lever ([`myolab_core::boundary::ServoLever`], its
+/// threshold converted to the model's force unit), from the equilibrium at the set length:
+/// the muscle-tendon length minus the offset (mm, on the recording's scale) and the force
+/// (N) at the sample times. An error for a drive under length control.
+pub fn sampled_lever<const N: usize, M: MuscleModel<N>>(
+    m: &M,
+    d: &Drive<'_>,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let TraceBoundary::Isotonic {
+        set_length_mm,
+        threshold_n,
+    } = d.boundary
+    else {
+        return Err("a lever's trace needs an isotonic drive".into());
+    };
+    let unit = m.force_unit();
+    let lever = ServoLever::new(d.offset_mm + set_length_mm, threshold_n / unit.in_newtons())
+        .map_err(|e| e.to_string())?;
+    let force = format!("force_{}", unit.suffix());
+    let [l, f] = sampled_columns(
+        m,
+        d.times_s,
+        &Boundary::Isotonic(lever),
+        d.activation,
+        d.integrator,
+        ["length_mm", force.as_str()],
+    )?;
+    let to_n = unit.in_newtons();
+    Ok((
+        l.into_iter().map(|x| x - d.offset_mm).collect(),
+        f.into_iter().map(|x| to_n * x).collect(),
+    ))
 }
 
 /// The model's force (N) at sample times `times_s` (starting at 0) under the muscle-tendon
@@ -589,29 +652,30 @@ pub fn sampled_force_n<const N: usize, M: MuscleModel<N>>(
     let prog =
         LengthProgram::sampled(times_s.to_vec(), lengths_mm.to_vec()).map_err(|e| e.to_string())?;
     let unit = m.force_unit();
-    let f = sampled_column(
+    let force = format!("force_{}", unit.suffix());
+    let [f] = sampled_columns(
         m,
         times_s,
         &Boundary::LengthControlled(prog),
         act,
         integrator,
-        &format!("force_{}", unit.suffix()),
+        [force.as_str()],
     )?;
     let to_n = unit.in_newtons();
     Ok(f.into_iter().map(|x| to_n * x).collect())
 }
 
-/// The simulation's column `column` at sample times `times_s` (from 0), the model held by
+/// The simulation's columns `columns` at sample times `times_s` (from 0), the model held by
 /// `boundary` and driven by `act`, integrated with `integrator` from the equilibrium at the
 /// boundary's initial length and interpolated linearly from the integrator's grid.
-fn sampled_column<const N: usize, M: MuscleModel<N>>(
+fn sampled_columns<const N: usize, M: MuscleModel<N>, const C: usize>(
     m: &M,
     times_s: &[f64],
     boundary: &Boundary,
     act: &ActivationSignal,
     integrator: TraceIntegrator,
-    column: &str,
-) -> Result<Vec<f64>, String> {
+    columns: [&str; C],
+) -> Result<[Vec<f64>; C], String> {
     let duration = *times_s.last().ok_or("no samples")?;
     let rate = 1.0 / integrator.step_s();
     let proto = Protocol {
@@ -633,13 +697,15 @@ fn sampled_column<const N: usize, M: MuscleModel<N>>(
     }
     .map_err(|e| e.to_string())?;
     let ts = sim.trace.column("time_s").expect("time column");
-    let ys = sim.trace.column(column).expect("a simulated column");
-    Ok(times_s
-        .iter()
-        .map(|&t| {
-            let k = ((t * rate) as usize).min(ts.len() - 2);
-            let u = ((t - ts[k]) / (ts[k + 1] - ts[k])).clamp(0.0, 1.0);
-            ys[k] + u * (ys[k + 1] - ys[k])
-        })
-        .collect())
+    Ok(columns.map(|c| {
+        let ys = sim.trace.column(c).expect("a simulated column");
+        times_s
+            .iter()
+            .map(|&t| {
+                let k = ((t * rate) as usize).min(ts.len() - 2);
+                let u = ((t - ts[k]) / (ts[k + 1] - ts[k])).clamp(0.0, 1.0);
+                ys[k] + u * (ys[k + 1] - ys[k])
+            })
+            .collect()
+    }))
 }

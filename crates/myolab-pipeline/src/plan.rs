@@ -193,6 +193,10 @@ pub struct WindowCfg {
     pub isotonic: Option<IsotonicCfg>,
 }
 
+/// What an isotonic fit window's name ends with: its residuals, and so its RMS residual in
+/// the report, are lengths in mm (every other window's are forces in N).
+pub const ISOTONIC_WINDOW: &str = "(isotonic: length, mm)";
+
 /// The isotonic lever of a fit window: its threshold force, in N or in mN (one of the two),
 /// and the length it holds.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -210,6 +214,37 @@ pub struct IsotonicCfg {
 }
 
 impl IsotonicCfg {
+    /// The lever over the samples `idx` of trial `d`: its threshold and its set length,
+    /// `set_length_mm` when given, else the mean raw length of those samples before the
+    /// first stimulus among them (the lever holds then), else their first smoothed length.
+    /// The samples at rest average the length channel's noise away; one smoothed sample at
+    /// the edge keeps enough of it to bias a fit (measured: v_max 8 SE off at 0.005 mm of
+    /// noise, `tests/isotonic.rs`).
+    pub fn boundary(
+        &self,
+        d: &TrialData,
+        idx: &[usize],
+    ) -> std::result::Result<TraceBoundary, String> {
+        let set_length_mm = self.set_length_mm.unwrap_or_else(|| {
+            let start = d.time_s[idx[0]];
+            let first = d.stimuli_s.iter().copied().find(|&t| t >= start);
+            let rest: Vec<f64> = idx
+                .iter()
+                .filter(|&&k| first.is_some_and(|t| d.time_s[k] < t))
+                .map(|&k| d.length_mm[k])
+                .collect();
+            if rest.len() >= 2 {
+                rest.iter().sum::<f64>() / rest.len() as f64
+            } else {
+                d.smooth_length_mm[idx[0]]
+            }
+        });
+        Ok(TraceBoundary::Isotonic {
+            set_length_mm,
+            threshold_n: self.threshold_n()?,
+        })
+    }
+
     /// The threshold (N): finite and positive, given once.
     pub fn threshold_n(&self) -> std::result::Result<f64, String> {
         let n = match (self.threshold_force_n, self.threshold_force_mn) {
@@ -295,6 +330,10 @@ pub struct PredictCfg {
     pub start_s: Option<f64>,
     #[serde(default)]
     pub end_s: Option<f64>,
+    /// The trial was recorded under an isotonic (servo) lever (as a fit window's
+    /// `isotonic`): the model is simulated against the lever and its shortening scored.
+    #[serde(default)]
+    pub isotonic: Option<IsotonicCfg>,
 }
 
 /// A trial's samples: time (s), recorded length (mm) and force (N).
@@ -802,36 +841,15 @@ impl Plan {
                     )
                     .into())
                 }
-                (Some(iso), WindowKind::Trace) => TraceBoundary::Isotonic {
-                    set_length_mm: iso.set_length_mm.unwrap_or_else(|| {
-                        // the samples at rest average the length channel's noise away: one
-                        // smoothed sample at the window's edge keeps enough of it to bias
-                        // the fit (measured: v_max 8 SE off at 0.005 mm of noise)
-                        let first = d.stimuli_s.iter().copied().find(|&t| t >= w.start_s);
-                        let rest: Vec<f64> = idx
-                            .iter()
-                            .filter(|&&k| first.is_some_and(|t| d.time_s[k] < t))
-                            .map(|&k| d.length_mm[k])
-                            .collect();
-                        if rest.len() >= 2 {
-                            rest.iter().sum::<f64>() / rest.len() as f64
-                        } else {
-                            d.smooth_length_mm[idx[0]]
-                        }
-                    }),
-                    threshold_n: iso
-                        .threshold_n()
-                        .map_err(|m| ConfigError::new(&table, "isotonic", m))?,
-                },
+                (Some(iso), WindowKind::Trace) => iso
+                    .boundary(d, &idx)
+                    .map_err(|m| ConfigError::new(&table, "isotonic", m))?,
             };
             let name = match boundary {
                 TraceBoundary::Length => format!("{} {}-{} s", w.trial, w.start_s, w.end_s),
                 // its residuals are lengths: the name says so wherever the RMSE is shown
                 TraceBoundary::Isotonic { .. } => {
-                    format!(
-                        "{} {}-{} s (isotonic: length, mm)",
-                        w.trial, w.start_s, w.end_s
-                    )
+                    format!("{} {}-{} s {ISOTONIC_WINDOW}", w.trial, w.start_s, w.end_s)
                 }
             };
             let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
@@ -1037,6 +1055,37 @@ pub fn predict(
             two, history, &times, &lengths, &shifted, integrator,
         ),
         Model::FourElement(four) => four.force_n(&times, &lengths, &shifted, integrator),
+    }
+    .map_err(|e| Error::trial(&d.name, format!("prediction: {e}")))
+}
+
+/// The model against the isotonic lever `boundary` ([`IsotonicCfg::boundary`]) through a
+/// whole trial, driven by the activation `act`, integrated by RK4 at `step_s` from the
+/// equilibrium at the set length: its length (mm, on the recording's scale) and force (N)
+/// at the trial's samples.
+pub fn predict_isotonic(
+    m: &Model,
+    history: Option<&History>,
+    offset: f64,
+    d: &TrialData,
+    act: &ActivationSignal,
+    (boundary, step_s): (TraceBoundary, f64),
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let t0 = d.time_s[0];
+    let times: Vec<f64> = d.time_s.iter().map(|t| t - t0).collect();
+    let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
+    let shifted = shift_activation(act, t0, &times);
+    let drive = myolab_fit::hill::Drive {
+        boundary,
+        offset_mm: offset,
+        times_s: &times,
+        lengths_mm: &lengths,
+        activation: &shifted,
+        integrator: TraceIntegrator::Rk4 { step_s },
+    };
+    match m {
+        Model::TwoElement(two) => myolab_fit::hill::lever_with_history(two, history, &drive),
+        Model::FourElement(four) => myolab_fit::hill::sampled_lever(four, &drive),
     }
     .map_err(|e| Error::trial(&d.name, format!("prediction: {e}")))
 }

@@ -674,9 +674,18 @@ pub fn trial_title(plan: &Plan, trial: &str) -> String {
 pub struct TrialScore {
     pub name: String,
     pub activation: String,
+    /// What `percent_rms` and `nrmsd` score: `force_n` (the force under the recorded
+    /// length), or `shortening_mm` (an isotonic trial: the shortening from the lever's set
+    /// length, which the model predicts against the lever).
+    pub compared: &'static str,
     pub percent_rms: f64,
     pub nrmsd: f64,
+    /// The force's RMSE (N), in either case (an isotonic trial's force is the lever's
+    /// threshold while it yields).
     pub rmse_n: f64,
+    /// The shortening's RMSE (mm), isotonic trials only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rmse_mm: Option<f64>,
     pub samples: usize,
     pub window_s: [f64; 2],
     pub inverted_below_floor: usize,
@@ -703,6 +712,8 @@ pub struct Prediction {
     pub force_n: Vec<f64>,
     /// The activation that drove it, at each sample.
     pub activation: Vec<f64>,
+    /// Predicted length (mm, on the recording's scale) at each sample: isotonic trials only.
+    pub length_mm: Option<Vec<f64>>,
 }
 
 /// Where `validate` takes its model from.
@@ -877,14 +888,36 @@ pub fn validate(
                 )
             }
         };
-        let pred = plan::predict(
-            &m,
-            history.as_ref(),
-            offset,
-            d,
-            &act,
-            plan.recordings.step_s,
-        )?;
+        let all: Vec<usize> = (0..d.time_s.len()).collect();
+        let lever = p
+            .isotonic
+            .map(|iso| iso.boundary(d, &all))
+            .transpose()
+            .map_err(|e| ConfigError::new(&table, "isotonic", e))?;
+        let (pred, pred_length) = match lever {
+            None => (
+                plan::predict(
+                    &m,
+                    history.as_ref(),
+                    offset,
+                    d,
+                    &act,
+                    plan.recordings.step_s,
+                )?,
+                None,
+            ),
+            Some(b) => {
+                let (l, f) = plan::predict_isotonic(
+                    &m,
+                    history.as_ref(),
+                    offset,
+                    d,
+                    &act,
+                    (b, plan.recordings.step_s),
+                )?;
+                (f, Some(l))
+            }
+        };
         let (lo, hi) = (
             p.start_s.unwrap_or(f64::NEG_INFINITY),
             p.end_s.unwrap_or(f64::INFINITY),
@@ -905,15 +938,38 @@ pub fn validate(
             )
             .into());
         }
-        let meas: Vec<f64> = idx.iter().map(|&k| d.force_n[k]).collect();
-        let model: Vec<f64> = idx.iter().map(|&k| pred[k]).collect();
-        let s = metrics::score(&meas, &model).map_err(|e| Error::trial(&p.trial, e))?;
+        let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+        let force = metrics::score(&pick(&d.force_n), &pick(&pred))
+            .map_err(|e| Error::trial(&p.trial, e))?;
+        // under the lever the model's length is what it predicts: scored as shortening from
+        // the set length, whose zero is the lever's, not the recording's arbitrary one
+        let shortening = match (lever, &pred_length) {
+            (Some(myolab_fit::hill::TraceBoundary::Isotonic { set_length_mm, .. }), Some(l)) => {
+                let from_set = |v: &[f64]| {
+                    idx.iter()
+                        .map(|&k| set_length_mm - v[k])
+                        .collect::<Vec<f64>>()
+                };
+                Some(
+                    metrics::score(&from_set(&d.length_mm), &from_set(l))
+                        .map_err(|e| Error::trial(&p.trial, format!("shortening: {e}")))?,
+                )
+            }
+            _ => None,
+        };
+        let scored = shortening.as_ref().unwrap_or(&force);
         scores.push(TrialScore {
             name: p.trial.clone(),
             activation: label,
-            percent_rms: s.percent_rms,
-            nrmsd: s.nrmsd_percent,
-            rmse_n: s.rmse,
+            compared: if shortening.is_some() {
+                "shortening_mm"
+            } else {
+                "force_n"
+            },
+            percent_rms: scored.percent_rms,
+            nrmsd: scored.nrmsd_percent,
+            rmse_n: force.rmse,
+            rmse_mm: shortening.as_ref().map(|s| s.rmse),
             samples: idx.len(),
             window_s: [d.time_s[idx[0]], d.time_s[idx[idx.len() - 1]]],
             inverted_below_floor: floor,
@@ -924,6 +980,7 @@ pub fn validate(
             trial: p.trial.clone(),
             activation: d.time_s.iter().map(|&t| act.value(t)).collect(),
             force_n: pred,
+            length_mm: pred_length,
         });
     }
     Ok(ValidationRun {

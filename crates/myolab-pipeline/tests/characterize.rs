@@ -1189,11 +1189,7 @@ fn the_four_element_model_is_characterized_from_its_own_recordings_and_predicts_
     p.c_pos = 0.35;
     // the recordings' zero of length: the CE at its optimum under full activation, the
     // series element slack
-    use myolab_core::element::ActivationDependent;
-    let optimum = myolab_core::element::force_length::BluemelForceLength::new(p.curv_omega)
-        .unwrap()
-        .at_activation(1.0)
-        .optimal_length_mm();
+    let optimum = p.optimal_ce_length_mm().unwrap();
     let m = Muscle {
         length_offset_mm: optimum,
         model: Model::FourElement(TraceModel::build(p).unwrap()),

@@ -95,7 +95,8 @@ fn record<const N: usize, M: MuscleModel<N>>(
 }
 
 /// An isometric tetanus at the zero of length and tetani against the lever at 4 and 10 N
-/// (a fifth and a half of F_max: the muscle shortens at two speeds). The isometric one has no
+/// (a fifth and a half of F_max: the muscle shortens at two speeds), and at 7 N (held out
+/// of the fit, predicted). The isometric one has no
 /// length noise: under length control a lever's length follows its command, and the noise
 /// of a length channel would pass through the stiff tendon into that window's force (about
 /// 35 N/mm; docs/validation.md), which is not what this test is about.
@@ -114,7 +115,7 @@ fn recordings(dir: &Path) -> Vec<(String, PathBuf, Option<f64>)> {
         ),
         None,
     )];
-    for (seed, load) in [(2, 4.0), (3, 10.0)] {
+    for (seed, load) in [(2, 4.0), (3, 10.0), (4, 7.0)] {
         let name = format!("isotonic-{load}N");
         let lever = Boundary::Isotonic(ServoLever::new(offset, load).unwrap());
         let p = record(
@@ -149,18 +150,27 @@ fn plan(dir: &Path, files: &[(String, PathBuf, Option<f64>)], isotonic: &str) ->
         "[fit]\nparameter = [\n  { name = \"f_max_n\", positive = true },\n  { name = \"v_max_lopt_per_s\", positive = true },\n]\n",
     );
     let weight = FORCE_NOISE_N / LENGTH_NOISE_MM;
-    for (name, _, load) in files {
+    let lever = |load: f64| {
+        format!(
+            "isotonic = {{ {} }}\n",
+            isotonic.replace("LOAD", &load.to_string())
+        )
+    };
+    // the 7 N trial is held out of the fit
+    for (name, _, load) in files.iter().filter(|f| f.2 != Some(7.0)) {
         text.push_str(&format!(
             "[[fit.window]]\ntrial = \"{name}\"\nstart_s = 0.0\nend_s = 0.6\nkind = \"trace\"\nactivation = {{ fit = \"first_order\" }}\n"
         ));
         if let Some(load) = load {
-            text.push_str(&format!(
-                "weight = {weight}\nisotonic = {{ {} }}\n",
-                isotonic.replace("LOAD", &load.to_string())
-            ));
+            text.push_str(&format!("weight = {weight}\n{}", lever(*load)));
         }
     }
-    text.push_str("[[predict]]\ntrial = \"isometric\"\nactivation = { fit = \"first_order\" }\n");
+    for (name, _, load) in files {
+        text.push_str(&format!(
+            "[[predict]]\ntrial = \"{name}\"\nactivation = {{ fit = \"first_order\" }}\n{}",
+            load.map_or(String::new(), lever)
+        ));
+    }
     let p = dir.join("isotonic.toml");
     std::fs::write(&p, text).unwrap();
     p
@@ -171,12 +181,36 @@ fn isotonic_windows_recover_the_shortening_speed_from_the_lever_s_length() {
     let dir = tempfile::tempdir().unwrap();
     let files = recordings(dir.path());
     let path = plan(dir.path(), &files, "threshold_force_n = LOAD");
-    fit_and_check(
+    let run = fit_and_check(
         &path,
         ("isotonic-4N", "isotonic-10N", 0.5),
         &[("f_max_n", 20.0), ("v_max_lopt_per_s", 6.0)],
         (FORCE_NOISE_N, LENGTH_NOISE_MM),
     );
+    // the isotonic trials predicted against their lever, the 7 N one the fit never saw:
+    // their shortening at the length channel's noise, their force (the lever's) at the
+    // force channel's; the isometric one scored on force
+    for t in &run.validation.trials {
+        eprintln!(
+            "{}: {} percent RMS {:.3} %, RMSE {} N, {:?} mm",
+            t.name, t.compared, t.percent_rms, t.rmse_n, t.rmse_mm
+        );
+        assert!(t.rmse_n < 1.1 * FORCE_NOISE_N, "{}: {} N", t.name, t.rmse_n);
+        if t.name == "isometric" {
+            assert_eq!((t.compared, t.rmse_mm), ("force_n", None));
+        } else {
+            assert_eq!(t.compared, "shortening_mm");
+            let mm = t.rmse_mm.unwrap();
+            assert!(mm < 1.1 * LENGTH_NOISE_MM, "{}: {mm} mm", t.name);
+        }
+    }
+    let p = run
+        .predictions
+        .iter()
+        .find(|p| p.trial == "isotonic-7N")
+        .unwrap();
+    assert_eq!(p.length_mm.as_ref().map(Vec::len), Some(p.force_n.len()));
+    assert!(run.predictions[0].length_mm.is_none());
 }
 
 /// Fit the plan at `path` and check it: the muscle shortens more under the `light` trial's
@@ -188,7 +222,7 @@ fn fit_and_check(
     (light, heavy, least): (&str, &str, f64),
     truths: &[(&str, f64)],
     (force_noise, length_noise): (f64, f64),
-) {
+) -> myolab_pipeline::validate::ValidationRun {
     let (plan, _) = load_plan(path).unwrap();
     let (data, _) = plan.load_trials(&plan_dir(path)).unwrap();
     let shortening = |name: &str| {
@@ -216,7 +250,7 @@ fn fit_and_check(
     }
     for w in &report.windows {
         eprintln!("{}: RMS residual {}", w.window, w.rmse_n);
-        let noise = if w.window.contains("(isotonic: length, mm)") {
+        let noise = if w.window.ends_with(myolab_pipeline::plan::ISOTONIC_WINDOW) {
             length_noise
         } else {
             force_noise
@@ -233,6 +267,7 @@ fn fit_and_check(
         .iter()
         .filter(|w| w.window.contains("isotonic"));
     assert_eq!(isotonic.count(), 2);
+    run
 }
 
 #[test]
@@ -294,15 +329,11 @@ fn the_four_element_model_is_fitted_to_isotonic_recordings_too() {
     // F_max 80 mN and a v_max scale of 55 mm/s (preset 100 mN and 40 mm/s), low-pass
     // activation (τ 40 ms, active state 5 ms, delay 3 ms); an isometric tetanus at the CE's
     // optimum and tetani against 20 and 40 mN; 0.5 mN and 0.5 µm of noise
-    use myolab_core::element::ActivationDependent;
     use myolab_fit::trace::TraceModel;
     let mut p = presets::stick_insect('A').unwrap();
     p.f_max_mn = 80.0;
     p.v_max_scale_mm_per_s = 55.0;
-    let offset = myolab_core::element::force_length::BluemelForceLength::new(p.curv_omega)
-        .unwrap()
-        .at_activation(1.0)
-        .optimal_length_mm();
+    let offset = p.optimal_ce_length_mm().unwrap();
     let m: myolab_core::model::FourElementMassless = TraceModel::build(p).unwrap();
     let act =
         StimulusActivation::new(StimulusDynamics::LowPass { tau_s: 0.04 }, 0.003, 0.005).unwrap();
@@ -351,12 +382,25 @@ fn the_four_element_model_is_fitted_to_isotonic_recordings_too() {
         ));
     }
     text.push_str("[[predict]]\ntrial = \"isometric\"\nactivation = { fit = \"low_pass\" }\n");
+    for load_mn in [20.0, 40.0] {
+        text.push_str(&format!(
+            "[[predict]]\ntrial = \"isotonic-{load_mn}mN\"\nactivation = {{ fit = \"low_pass\" }}\nisotonic = {{ threshold_force_mn = {load_mn} }}\n"
+        ));
+    }
     let path = dir.path().join("plan.toml");
     std::fs::write(&path, text).unwrap();
-    fit_and_check(
+    let run = fit_and_check(
         &path,
         ("isotonic-20mN", "isotonic-40mN", 20.0 * length_noise),
         &[("f_max_mn", 80.0), ("v_max_scale_mm_per_s", 55.0)],
         (force_noise, length_noise),
     );
+    for t in &run.validation.trials[1..] {
+        let mm = t.rmse_mm.unwrap();
+        eprintln!(
+            "{}: shortening RMSE {mm} mm, {:.2} %",
+            t.name, t.percent_rms
+        );
+        assert!(mm < 1.1 * length_noise, "{}: {mm} mm", t.name);
+    }
 }

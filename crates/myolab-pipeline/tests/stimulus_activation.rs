@@ -294,15 +294,11 @@ fn four_element_truth() -> (
     f64,
 ) {
     use myolab_core::activation::{StimulusActivation, StimulusDynamics};
-    use myolab_core::element::ActivationDependent;
     use myolab_fit::trace::TraceModel;
     let mut p = myolab_core::model::presets::stick_insect('A').unwrap();
     p.f_max_mn = 80.0;
     p.v_max_scale_mm_per_s = 55.0;
-    let optimum = myolab_core::element::force_length::BluemelForceLength::new(p.curv_omega)
-        .unwrap()
-        .at_activation(1.0)
-        .optimal_length_mm();
+    let optimum = p.optimal_ce_length_mm().unwrap();
     let act =
         StimulusActivation::new(StimulusDynamics::LowPass { tau_s: 0.04 }, 0.003, 0.005).unwrap();
     (TraceModel::build(p).unwrap(), act, optimum)

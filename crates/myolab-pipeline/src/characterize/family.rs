@@ -2,8 +2,6 @@
 //! reference length, and which of its parameters each stage frees.
 
 use crate::muscle::Model;
-use myolab_core::element::force_length::BluemelForceLength;
-use myolab_core::element::ActivationDependent;
 use myolab_core::model::{
     presets, FourElementMassless, FourElementParams, TwoElement, TwoElementParams,
 };
@@ -184,10 +182,8 @@ impl Family for FourElementMassless {
             .collect()
     }
     fn length_scale_mm(p: &FourElementParams) -> f64 {
-        BluemelForceLength::new(p.curv_omega)
+        p.optimal_ce_length_mm()
             .expect("characterize checks the preset and the given values before")
-            .at_activation(1.0)
-            .optimal_length_mm()
     }
     /// The quadratic series element is slack at zero length: the reference is the CE's
     /// optimal length itself.

@@ -33,6 +33,15 @@ pub struct FourElementParams {
 }
 
 impl FourElementParams {
+    /// The CE length (mm) at the peak of the force-length curve under full activation,
+    /// `2.7 − π/ω(1)` (eq. 10, [`BluemelForceLength`]): where a lever's recordings of this
+    /// muscle are usually centred. An error for a `curv_omega` that is not positive.
+    pub fn optimal_ce_length_mm(&self) -> Result<f64, ParamError> {
+        Ok(BluemelForceLength::new(self.curv_omega)?
+            .at_activation(1.0)
+            .optimal_length_mm())
+    }
+
     /// Every parameter's name, as in the TOML files and [`Self::field_mut`].
     pub const NAMES: [&'static str; 14] = [
         "f_max_mn",
