@@ -1,5 +1,6 @@
 //! `fit` and `validate`: the cat-soleus method on recordings (Perreault et al., II.E-F), as
-//! data, and the four-element model (Blümel et al.) fitted and scored on traces the same way. The front ends (the CLI's files and figures, Python's dicts) present these values;
+//! data, and the four-element model (Blümel et al.) fitted and scored on traces the same
+//! way. The front ends (the CLI's files and figures, Python's dicts) present these values;
 //! they compute nothing of their own.
 
 use crate::error::{ConfigError, Error, Result};
