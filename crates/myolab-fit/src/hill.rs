@@ -572,8 +572,41 @@ pub fn sampled_observed<const N: usize, M: MuscleModel<N>>(
         TraceBoundary::Length => {
             sampled_force_n(m, d.times_s, d.lengths_mm, d.activation, d.integrator)
         }
-        TraceBoundary::Isotonic { .. } => Ok(sampled_lever(m, d)?.0),
+        // the length alone: a fit's residuals need no force column
+        TraceBoundary::Isotonic { .. } => {
+            let [l] = sampled_columns(
+                m,
+                d.times_s,
+                &lever_boundary(m, d)?,
+                d.activation,
+                d.integrator,
+                ["length_mm"],
+            )?;
+            Ok(l.into_iter().map(|x| x - d.offset_mm).collect())
+        }
     }
+}
+
+/// The drive's isotonic lever ([`myolab_core::boundary::ServoLever`]), its set length made
+/// absolute and its threshold converted to the model's force unit. An error for a drive
+/// under length control.
+fn lever_boundary<const N: usize, M: MuscleModel<N>>(
+    m: &M,
+    d: &Drive<'_>,
+) -> Result<Boundary, String> {
+    let TraceBoundary::Isotonic {
+        set_length_mm,
+        threshold_n,
+    } = d.boundary
+    else {
+        return Err("a lever's trace needs an isotonic drive".into());
+    };
+    let lever = ServoLever::new(
+        d.offset_mm + set_length_mm,
+        threshold_n / m.force_unit().in_newtons(),
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(Boundary::Isotonic(lever))
 }
 
 /// Any model against the drive's isotonic lever ([`myolab_core::boundary::ServoLever`], its
@@ -584,21 +617,12 @@ pub fn sampled_lever<const N: usize, M: MuscleModel<N>>(
     m: &M,
     d: &Drive<'_>,
 ) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let TraceBoundary::Isotonic {
-        set_length_mm,
-        threshold_n,
-    } = d.boundary
-    else {
-        return Err("a lever's trace needs an isotonic drive".into());
-    };
     let unit = m.force_unit();
-    let lever = ServoLever::new(d.offset_mm + set_length_mm, threshold_n / unit.in_newtons())
-        .map_err(|e| e.to_string())?;
     let force = format!("force_{}", unit.suffix());
     let [l, f] = sampled_columns(
         m,
         d.times_s,
-        &Boundary::Isotonic(lever),
+        &lever_boundary(m, d)?,
         d.activation,
         d.integrator,
         ["length_mm", force.as_str()],

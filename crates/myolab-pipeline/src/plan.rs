@@ -1045,10 +1045,7 @@ pub fn predict(
     act: &ActivationSignal,
     step_s: f64,
 ) -> Result<Vec<f64>> {
-    let t0 = d.time_s[0];
-    let times: Vec<f64> = d.time_s.iter().map(|t| t - t0).collect();
-    let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
-    let shifted = shift_activation(act, t0, &times);
+    let (times, lengths, shifted) = trial_drive(offset, d, act);
     let integrator = TraceIntegrator::Rk4 { step_s };
     match m {
         Model::TwoElement(two) => myolab_fit::hill::force_with_history(
@@ -1071,10 +1068,7 @@ pub fn predict_isotonic(
     act: &ActivationSignal,
     (boundary, step_s): (TraceBoundary, f64),
 ) -> Result<(Vec<f64>, Vec<f64>)> {
-    let t0 = d.time_s[0];
-    let times: Vec<f64> = d.time_s.iter().map(|t| t - t0).collect();
-    let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
-    let shifted = shift_activation(act, t0, &times);
+    let (times, lengths, shifted) = trial_drive(offset, d, act);
     let drive = myolab_fit::hill::Drive {
         boundary,
         offset_mm: offset,
@@ -1088,6 +1082,20 @@ pub fn predict_isotonic(
         Model::FourElement(four) => myolab_fit::hill::sampled_lever(four, &drive),
     }
     .map_err(|e| Error::trial(&d.name, format!("prediction: {e}")))
+}
+
+/// What drives a whole trial's prediction: its sample times from 0, its muscle-tendon
+/// lengths (`offset` + smoothed recorded length) and the activation `act` on that clock.
+fn trial_drive(
+    offset: f64,
+    d: &TrialData,
+    act: &ActivationSignal,
+) -> (Vec<f64>, Vec<f64>, ActivationSignal) {
+    let t0 = d.time_s[0];
+    let times: Vec<f64> = d.time_s.iter().map(|t| t - t0).collect();
+    let lengths: Vec<f64> = d.smooth_length_mm.iter().map(|l| offset + l).collect();
+    let shifted = shift_activation(act, t0, &times);
+    (times, lengths, shifted)
 }
 
 /// The activation on the trial's own clock (which starts at 0 in the simulation): sampled

@@ -762,27 +762,31 @@ pub fn validate(
     if plan.predictions.is_empty() {
         return Err(Error::Plan("the plan has no [[predict]] tables"));
     }
-    // refused before any fit: an inversion needs the two-element model
-    let kind = match source {
-        ModelSource::File(mf) => crate::muscle::model_kind(mf)?,
-        ModelSource::Plan => plan.model.kind.name().to_string(),
-    };
-    if !kind.starts_with("two_element") {
-        if let Some((i, src)) =
-            plan.predictions
-                .iter()
-                .enumerate()
-                .find_map(|(i, p)| match &p.activation {
-                    ActivationSource::Invert(src) => Some((i, src)),
-                    _ => None,
-                })
-        {
-            return Err(invert_refused(&format!("predict.{i}"), src, &kind));
+    // an inversion needs the two-element model: refused before any fit
+    let inversions = |kind: &str| -> Result<()> {
+        if kind.starts_with("two_element") {
+            return Ok(());
         }
+        let first = plan
+            .predictions
+            .iter()
+            .enumerate()
+            .find_map(|(i, p)| match &p.activation {
+                ActivationSource::Invert(src) => Some((i, src)),
+                _ => None,
+            });
+        match first {
+            Some((i, src)) => Err(invert_refused(&format!("predict.{i}"), src, kind)),
+            None => Ok(()),
+        }
+    };
+    if matches!(source, ModelSource::Plan) {
+        inversions(plan.model.kind.name())?;
     }
     let (m, offset, stimulus_activation, history, fitted, model_desc) = match source {
         ModelSource::File(mf) => {
             let l = load_fitted(mf)?;
+            inversions(l.model.kind())?;
             (
                 l.model,
                 l.length_offset_mm,
@@ -889,10 +893,9 @@ pub fn validate(
                 )
             }
         };
-        let all: Vec<usize> = (0..d.time_s.len()).collect();
         let lever = p
             .isotonic
-            .map(|iso| iso.boundary(d, &all))
+            .map(|iso| iso.boundary(d, &(0..d.time_s.len()).collect::<Vec<usize>>()))
             .transpose()
             .map_err(|e| ConfigError::new(&table, "isotonic", e))?;
         let (pred, pred_length) = match lever {
