@@ -370,7 +370,8 @@ def characterize(
     passive), the ``model`` (``"two_element"``, or ``"four_element"``: Blümel et al.'s, massless)
     and the stimulus-driven ``activation`` (``"first_order"`` or ``"low_pass"``) fitted in
     stages, then jointly. ``preset`` defaults to the model's (``cat_soleus``,
-    ``stick_insect_A``; ``--preset``).
+    ``stick_insect_A``; ``--preset``; ``models()`` lists the others, e.g.
+    ``rat_medial_gastrocnemius``).
 
     Returns the dict ``characterize --json`` prints (``fit`` with estimates, standard errors
     and correlation; ``stages``; ``recordings`` with their kinds and errors;

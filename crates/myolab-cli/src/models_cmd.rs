@@ -1,6 +1,26 @@
 //! `myolab models`: prints the catalogue ([`myolab_pipeline::catalogue`]).
 
 use anyhow::Result;
+use myolab_pipeline::catalogue::ParamDoc;
+
+/// One table of parameters, each with what its value rests on.
+fn table(value: &str, rows: &[ParamDoc]) {
+    println!(
+        "  {:<30} {:>12}  {:<11} {:<9} meaning — source",
+        "parameter", value, "unit", "basis"
+    );
+    for p in rows {
+        println!(
+            "  {:<30} {:>12.6}  {:<11} {:<9} {} — {}",
+            p.name,
+            p.default,
+            p.unit,
+            p.basis.as_str(),
+            p.meaning,
+            p.source
+        );
+    }
+}
 
 pub fn print(json: bool) -> Result<()> {
     let d = myolab_pipeline::catalogue::models();
@@ -16,20 +36,10 @@ pub fn print(json: bool) -> Result<()> {
         if !m.presets.is_empty() {
             println!("  presets: {}", m.presets.join(", "));
         }
-        println!(
-            "  {:<30} {:>12}  {:<11} {:<9} meaning — source",
-            "parameter", "default", "unit", "basis"
-        );
-        for p in m.parameters {
-            println!(
-                "  {:<30} {:>12.6}  {:<11} {:<9} {} — {}",
-                p.name,
-                p.default,
-                p.unit,
-                p.basis.as_str(),
-                p.meaning,
-                p.source
-            );
+        table("default", &m.parameters);
+        for preset in &m.other_presets {
+            println!("  preset {}: {}", preset.name, preset.muscle);
+            table("value", &preset.parameters);
         }
         println!();
     }

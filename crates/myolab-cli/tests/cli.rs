@@ -183,8 +183,41 @@ fn models_lists_the_seed_and_peer_models_with_sources() {
     };
     assert_eq!(basis("l_opt_mm").as_deref(), Some("measured"));
     assert_eq!(basis("f_max_n").as_deref(), Some("assumed"));
+    // every other two-element preset has its own table: a rat muscle's F_max is measured
+    // (Johnson et al. 2011), its force-length width cat soleus's and so assumed
+    let others = v[0]["other_presets"].as_array().unwrap();
+    let names: Vec<&str> = others.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["rat_soleus", "rat_medial_gastrocnemius", "rat_edl"]);
+    let presets: Vec<&str> = v[0]["presets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect();
+    assert_eq!(presets[0], "cat_soleus");
+    assert_eq!(presets[1..], names[..]);
+    let row = |preset: &serde_json::Value, name: &str| {
+        preset["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == name)
+            .cloned()
+            .unwrap()
+    };
+    let mg = &others[1];
+    assert_eq!(row(mg, "f_max_n")["basis"], "measured");
+    assert!((row(mg, "f_max_n")["default"].as_f64().unwrap() - 13.38).abs() < 0.01);
+    assert!(row(mg, "f_max_n")["source"]
+        .as_str()
+        .unwrap()
+        .contains("Johnson"));
+    assert_eq!(row(mg, "fl_omega")["basis"], "assumed");
+    assert_eq!(row(mg, "v_max_lopt_per_s")["basis"], "derived");
     let text = myolab().arg("models").output().unwrap();
-    assert!(String::from_utf8_lossy(&text.stdout).contains("Blümel"));
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(text.contains("Blümel"));
+    assert!(text.contains("preset rat_soleus: rat soleus"), "{text}");
 }
 
 /// Replace `from` by `to` in an example and run it; return (exit ok, stderr, output existed).
@@ -277,7 +310,7 @@ fn bad_input_names_file_line_and_field_and_writes_nothing() {
             "cat-soleus-perturbation.toml",
             "preset = \"cat_soleus\"",
             "preset = \"dog\"",
-            "unknown preset `dog`",
+            "unknown preset `dog` for two_element (known: cat_soleus, rat_soleus, rat_medial_gastrocnemius, rat_edl)",
         ),
         (
             "cat-soleus-perturbation.toml",

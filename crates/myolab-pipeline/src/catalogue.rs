@@ -1,7 +1,7 @@
 //! The catalogue of models (`myolab models`): every model kind, its parameters with units,
 //! defaults, meanings and sources.
 
-use myolab_core::model::{FourElement, ParamInfo, TwoElement};
+use myolab_core::model::{presets, FourElement, ParamInfo, TwoElement};
 use serde::Serialize;
 
 /// One model kind.
@@ -12,6 +12,19 @@ pub struct ModelDoc {
     pub source: &'static str,
     pub state: &'static str,
     pub presets: Vec<String>,
+    /// The defaults' table: the first preset's values.
+    pub parameters: Vec<ParamDoc>,
+    /// The other presets' values, each with what it rests on (two_element only: the history
+    /// kinds start from the same presets).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub other_presets: Vec<PresetDoc>,
+}
+
+/// A preset besides the default, and its table.
+#[derive(Debug, Clone, Serialize)]
+pub struct PresetDoc {
+    pub name: &'static str,
+    pub muscle: &'static str,
     pub parameters: Vec<ParamDoc>,
 }
 
@@ -81,27 +94,43 @@ fn opensim_params(defaults: serde_json::Value) -> Vec<ParamDoc> {
     out
 }
 
+fn two_element_presets() -> Vec<String> {
+    presets::two_element_names()
+        .into_iter()
+        .map(Into::into)
+        .collect()
+}
+
 /// Every model myolab simulates, in the order `myolab models` lists them.
 pub fn models() -> Vec<ModelDoc> {
-    let insects: Vec<String> = myolab_core::model::presets::BLUEMEL_TABLE1
+    let insects: Vec<String> = presets::BLUEMEL_TABLE1
         .iter()
         .map(|m| format!("stick_insect_{}", m.0))
         .collect();
     vec![
         ModelDoc {
+            other_presets: presets::TWO_ELEMENT_PRESETS[1..]
+                .iter()
+                .map(|p| PresetDoc {
+                    name: p.name,
+                    muscle: p.muscle,
+                    parameters: (p.info)().into_iter().map(Into::into).collect(),
+                })
+                .collect(),
             kind: "two_element",
             summary: "contractile element (Otten force-length × Hill force-velocity) in series with a piecewise-exponential tendon; forces in N",
             source: "Perreault, Heckman & Sandercock, eq. 1; curves: Otten 1987, Hill 1938, Thelen 2003 (tendon form)",
             state: "fibre_length_mm",
-            presets: vec!["cat_soleus".into()],
+            presets: two_element_presets(),
             parameters: TwoElement::parameter_info().into_iter().map(Into::into).collect(),
         },
         ModelDoc {
+            other_presets: vec![],
             kind: "two_element_titin",
             summary: "two_element with a titin element that binds while active: after an active stretch it carries k·s (s: the stretch taken while bound), releasing with τ_r once the muscle relaxes (residual and passive force enhancement); forces in N",
             source: "reduced sticky-spring titin after Rode, Siebert & Blickhan 2009 (J Theor Biol 259:350); myolab's form, docs/models.md §11",
             state: "fibre_length_mm, titin_bound_stretch_mm",
-            presets: vec!["cat_soleus".into()],
+            presets: two_element_presets(),
             parameters: TwoElement::parameter_info()
                 .into_iter()
                 .chain(myolab_core::model::history::TitinParams::parameter_info())
@@ -109,11 +138,12 @@ pub fn models() -> Vec<ModelDoc> {
                 .collect(),
         },
         ModelDoc {
+            other_presets: vec![],
             kind: "two_element_enhanced",
             summary: "two_element with phenomenological history terms: the active force scaled by 1 + c_fe·e/l_opt − c_fd·w (e: stretch while active; w: work of active shortening), fading with τ_h once relaxed (force enhancement after stretch, depression after shortening; no passive enhancement); forces in N",
             source: "after McGowan, Neptune & Herzog 2013 (J Biomech 46:151) and McGowan et al. 2010; myolab's form, docs/models.md §12",
             state: "fibre_length_mm, active_stretch_mm, active_shortening_work",
-            presets: vec!["cat_soleus".into()],
+            presets: two_element_presets(),
             parameters: TwoElement::parameter_info()
                 .into_iter()
                 .chain(myolab_core::model::history::EnhancementParams::parameter_info())
@@ -121,6 +151,7 @@ pub fn models() -> Vec<ModelDoc> {
                 .collect(),
         },
         ModelDoc {
+            other_presets: vec![],
             kind: "four_element",
             summary: "CE ∥ PE ∥ asymmetric damper, in series with a quadratic SE; D-line mass (stiff under the default [model] mass_reading = \"physical\"; \"normalized_force\" is the reading the paper's 1 ms improved Euler can run, docs/models.md §5.2); forces in mN",
             source: "Blümel et al. 2012, eqs. 5-14 and Fig. 1",
@@ -129,6 +160,7 @@ pub fn models() -> Vec<ModelDoc> {
             parameters: FourElement::parameter_info().into_iter().map(Into::into).collect(),
         },
         ModelDoc {
+            other_presets: vec![],
             kind: "four_element_massless",
             summary: "four_element without the D-line mass: force balance solved for the CE velocity in closed form; what `myolab characterize --model four_element` fits and `myolab predict` simulates",
             source: "massless limit of Blümel et al. 2012",
@@ -137,6 +169,7 @@ pub fn models() -> Vec<ModelDoc> {
             parameters: FourElement::parameter_info().into_iter().map(Into::into).collect(),
         },
         ModelDoc {
+            other_presets: vec![],
             kind: "stimulus_activation",
             summary: "activation from a recording's own stimulus times: a pulse of the active-state width per stimulus, delayed by the EMD, through first-order (τ_act, τ_deact) or low-pass (τ) dynamics with gain 1; the activation of `myolab characterize` and `myolab predict`",
             source: "Zajac 1989 (first-order activation); Blümel et al. 2012 eqs. 3-4 (pulse raster, low-pass); myolab's parameterisation, docs/characterize.md",
@@ -145,6 +178,7 @@ pub fn models() -> Vec<ModelDoc> {
             parameters: myolab_core::activation::StimulusActivation::parameter_info().into_iter().map(Into::into).collect(),
         },
         ModelDoc {
+            other_presets: vec![],
             kind: "Thelen2003Muscle",
             summary: "OpenSim's Thelen 2003 muscle, elastic tendon, fixed-width pennation; SI units; `myolab osim` simulates it from an .osim file",
             source: "Thelen 2003, J Biomech Eng 125:70; OpenSim 4.6 (equal to its outputs, tests/opensim_thelen_parity.rs)",
@@ -153,6 +187,7 @@ pub fn models() -> Vec<ModelDoc> {
             parameters: opensim_params(serde_json::to_value(myolab_core::model::opensim::thelen::ThelenParams::default()).unwrap_or_default()),
         },
         ModelDoc {
+            other_presets: vec![],
             kind: "Millard2012EquilibriumMuscle",
             summary: "OpenSim's Millard 2012 muscle: quintic-Bézier curves, fibre damping, elastic tendon, fixed-width pennation; SI units",
             source: "Millard et al. 2013, J Biomech Eng 135:021005; OpenSim 4.6 (tests/opensim_millard_parity.rs)",
@@ -161,6 +196,7 @@ pub fn models() -> Vec<ModelDoc> {
             parameters: opensim_params(serde_json::to_value(myolab_core::model::opensim::millard::MillardParams::default()).unwrap_or_default()),
         },
         ModelDoc {
+            other_presets: vec![],
             kind: "DeGrooteFregly2016Muscle",
             summary: "OpenSim's De Groote 2016 muscle, explicit tendon-force state, fixed-width pennation; SI units",
             source: "De Groote et al. 2016, Ann Biomed Eng 44:2922; OpenSim 4.6 (tests/opensim_degroote_parity.rs)",

@@ -301,20 +301,21 @@ pub enum BuiltModel {
 }
 
 impl ModelCfg {
-    /// The two-element preset the model starts from (`cat_soleus`, the only one), for every
-    /// kind built on the two-element model.
+    /// The two-element preset the model starts from (default `cat_soleus`;
+    /// [`presets::TWO_ELEMENT_PRESETS`]), for every kind built on the two-element model.
     fn two_element_preset(&self) -> Result<TwoElementParams, ConfigError> {
-        match self.preset.as_deref() {
-            None | Some("cat_soleus") => Ok(presets::cat_soleus()),
-            Some(other) => Err(ConfigError::new(
+        let name = self.preset.as_deref().unwrap_or("cat_soleus");
+        presets::two_element(name).ok_or_else(|| {
+            ConfigError::new(
                 "model",
                 "preset",
                 format!(
-                    "unknown preset `{other}` for {} (known: cat_soleus)",
-                    self.kind.name()
+                    "unknown preset `{name}` for {} (known: {})",
+                    self.kind.name(),
+                    presets::two_element_names().join(", ")
                 ),
-            )),
-        }
+            )
+        })
     }
 
     /// The parameters of a history model (`two_element_titin`, `two_element_enhanced`): the

@@ -1072,6 +1072,69 @@ fn given_values_are_kept_not_fitted_and_reported_as_given() {
     assert!(e.contains("nothing to fit"), "{e}");
 }
 
+/// A two-element muscle of parameters `p` with a fast first-order activation (τ_act, τ_deact
+/// in s; active state and delay 2 ms), its reference length the unloaded tendon at l_opt.
+fn fast_muscle(p: TwoElementParams, (tau_act_s, tau_deact_s): (f64, f64)) -> Muscle {
+    Muscle {
+        model: TwoElement::new(p).unwrap().into(),
+        length_offset_mm: p.l_opt_mm * p.pennation_deg.to_radians().cos() + p.tendon_slack_mm,
+        activation: StimulusActivation::new(
+            StimulusDynamics::FirstOrder {
+                tau_act_s,
+                tau_deact_s,
+            },
+            0.002,
+            0.002,
+        )
+        .unwrap(),
+        integrator: myolab_pipeline::muscle::DEFAULT_INTEGRATOR,
+    }
+}
+
+/// A lab's session on the muscle `m`: 0.3 s recordings at 10 kHz with force noise `noise_n`
+/// (N), written to `dir` and read back.
+struct Session<'a> {
+    m: &'a Muscle,
+    dir: &'a Path,
+    noise_n: f64,
+}
+
+impl Session<'_> {
+    fn record(
+        &self,
+        name: &str,
+        length: &dyn Fn(f64) -> f64,
+        stimuli: &[f64],
+        seed: u64,
+    ) -> MuscleRecording {
+        load(&record_with_noise(
+            self.m,
+            self.dir,
+            name,
+            (RATE_HZ, 0.3),
+            length,
+            stimuli,
+            (self.noise_n, seed),
+        ))
+    }
+    fn twitch(&self, seed: u64) -> MuscleRecording {
+        self.record("twitch", &|_| 0.0, &[0.02], seed)
+    }
+    fn tetanus(&self, seed: u64) -> MuscleRecording {
+        self.record("tetanus", &|_| 0.0, &train(0.02, 300.0, 45), seed)
+    }
+    /// A 10 Hz work loop of ±`amplitude_mm` with a 300 Hz burst of `pulses` starting at each
+    /// length maximum (0.025, 0.125 and 0.225 s), so that shortening follows.
+    fn work_loop(&self, amplitude_mm: f64, pulses: usize, seed: u64) -> MuscleRecording {
+        let mut stim = Vec::new();
+        for c in 0..3 {
+            stim.extend(train(0.025 + 0.1 * c as f64, 300.0, pulses));
+        }
+        let sine = move |t: f64| amplitude_mm * (2.0 * PI * 10.0 * t).sin();
+        self.record(&format!("loop-{pulses}"), &sine, &stim, seed)
+    }
+}
+
 #[test]
 fn a_small_fast_muscle_unlike_the_preset_is_characterized_and_predicts_held_out_loops() {
     // a muscle nothing like cat soleus, as a lab's mouse preparation might be: l_opt 10 mm
@@ -1088,48 +1151,19 @@ fn a_small_fast_muscle_unlike_the_preset_is_characterized_and_predicts_held_out_
     p.v_max_lopt_per_s = 10.0;
     p.fv_curvature = 0.3;
     p.tendon_strain_at_fmax = 0.15 / p.tendon_slack_mm;
-    let m = Muscle {
-        model: TwoElement::new(p).unwrap().into(),
-        length_offset_mm: p.l_opt_mm * p.pennation_deg.to_radians().cos() + p.tendon_slack_mm,
-        activation: StimulusActivation::new(
-            StimulusDynamics::FirstOrder {
-                tau_act_s: 0.004,
-                tau_deact_s: 0.012,
-            },
-            0.002,
-            0.002,
-        )
-        .unwrap(),
-        integrator: myolab_pipeline::muscle::DEFAULT_INTEGRATOR,
-    };
+    let m = fast_muscle(p, (0.004, 0.012));
     let noise = 0.001;
     let dir = tempfile::tempdir().unwrap();
-    let rec = |name: &str, length: &dyn Fn(f64) -> f64, stimuli: &[f64], seed| {
-        load(&record_with_noise(
-            &m,
-            dir.path(),
-            name,
-            (RATE_HZ, 0.3),
-            length,
-            stimuli,
-            (noise, seed),
-        ))
+    let lab = Session {
+        m: &m,
+        dir: dir.path(),
+        noise_n: noise,
     };
-    let flat = |_: f64| 0.0;
-    // the length peaks at 0.025, 0.125 and 0.225 s (shortening at up to 31 mm/s, 0.3 v_max
-    // follows): each burst starts there
-    let sine = |t: f64| 0.5 * (2.0 * PI * 10.0 * t).sin();
-    let loop_of = |pulses: usize, seed| {
-        let mut stim = Vec::new();
-        for c in 0..3 {
-            stim.extend(train(0.025 + 0.1 * c as f64, 300.0, pulses));
-        }
-        rec(&format!("loop-{pulses}"), &sine, &stim, seed)
-    };
+    // shortening at up to 31 mm/s (0.3 v_max) after each length maximum
     let fit_on = vec![
-        rec("twitch", &flat, &[0.02], 101),
-        rec("tetanus", &flat, &train(0.02, 300.0, 45), 102),
-        loop_of(4, 103),
+        lab.twitch(101),
+        lab.tetanus(102),
+        lab.work_loop(0.5, 4, 103),
     ];
     let c = characterize(
         &fit_on,
@@ -1161,7 +1195,7 @@ fn a_small_fast_muscle_unlike_the_preset_is_characterized_and_predicts_held_out_
         c.report.rmse_n
     );
     for (pulses, seed) in [(2, 104), (6, 105)] {
-        let held_out = loop_of(pulses, seed);
+        let held_out = lab.work_loop(0.5, pulses, seed);
         let q = predict(&c.muscle, &held_out).unwrap();
         println!(
             "{pulses} pulses: RMSE {} N, {} % RMS",
@@ -1335,4 +1369,73 @@ fn the_four_element_model_is_characterized_from_its_own_recordings_and_predicts_
         eprintln!("{pulses} pulses: rmse {} N, {} %", p.rmse, p.percent_rms);
         assert!(p.rmse < 1.1 * noise, "{pulses} pulses: rmse {} N", p.rmse);
     }
+}
+
+#[test]
+fn a_rat_muscle_is_characterized_from_its_own_preset_without_given_lengths() {
+    // a rat medial gastrocnemius unlike its preset's means (Johnson et al. 2011: F_max
+    // 13.4 N, v_max 16.3 l_opt/s) by what one animal may differ: F_max 12 N, v_max 14 l_opt/s,
+    // Hill curvature 0.25, a fast activation; its lengths (l_opt 14.6 mm, tendon slack 9.1 mm)
+    // are the preset's, so nothing is given. Force noise 0.03 N. Characterized from a twitch,
+    // a 300 Hz tetanus and a ±1 mm, 10 Hz work loop with 4-pulse bursts starting from the
+    // `rat_medial_gastrocnemius` preset, it recovers what these determine (jointly within
+    // the 95 % region) and predicts a held-out 6-pulse loop within 1.1 times the noise
+    let mut p = presets::rat_medial_gastrocnemius();
+    p.f_max_n = 12.0;
+    p.v_max_lopt_per_s = 14.0;
+    p.fv_curvature = 0.25;
+    let m = fast_muscle(p, (0.005, 0.015));
+    let noise = 0.03;
+    let dir = tempfile::tempdir().unwrap();
+    let lab = Session {
+        m: &m,
+        dir: dir.path(),
+        noise_n: noise,
+    };
+    // shortening at up to 63 mm/s (0.3 v_max) after each length maximum
+    let fit_on = vec![
+        lab.twitch(201),
+        lab.tetanus(202),
+        lab.work_loop(1.0, 4, 203),
+    ];
+    let c = characterize(
+        &fit_on,
+        &Options {
+            preset: Some("rat_medial_gastrocnemius".into()),
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(c.preset, "rat_medial_gastrocnemius");
+    let mut truths = vec![
+        ("f_max_n", 12.0),
+        ("v_max_lopt_per_s", 14.0),
+        ("fv_curvature", 0.25),
+        ("tendon_strain_at_fmax", p.tendon_strain_at_fmax),
+    ];
+    for n in m.activation.names() {
+        truths.push((n, m.activation.get(n).unwrap()));
+    }
+    assert_eq!(truths.len(), c.report.estimates.len());
+    // the eight are correlated (F_max with the active-state width at −0.99 and with τ_act
+    // at −0.92, v_max with the curvature at −0.99): tested jointly, as the force-length shape above. Alone F_max sits at z = −2.09
+    // while the eight together are at d² = 7.4 against χ²₈'s 95 % point of 15.5
+    let d2 = mahalanobis_squared(&c, &truths);
+    println!(
+        "all {}: d² = {d2:.2} (χ² 95 %: {})",
+        truths.len(),
+        CHI2_95[truths.len()]
+    );
+    assert!(d2 < CHI2_95[truths.len()], "d² = {d2}");
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    // the lengths nobody fitted are the rat's, not cat soleus's
+    let fitted = hill(&c.muscle).params();
+    assert_eq!(
+        (fitted.l_opt_mm, fitted.tendon_slack_mm),
+        (14.6, 9.1),
+        "the preset's lengths"
+    );
+    let q = predict(&c.muscle, &lab.work_loop(1.0, 6, 204)).unwrap();
+    println!("6 pulses: RMSE {} N, {} % RMS", q.rmse, q.percent_rms);
+    assert!(q.rmse < 1.1 * noise, "6 pulses: RMSE {} N", q.rmse);
 }

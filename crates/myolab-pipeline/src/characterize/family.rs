@@ -94,10 +94,13 @@ fn named(v: &[(&str, Bound)]) -> Vec<(String, Bound)> {
 
 impl Family for TwoElement {
     fn preset(name: &str) -> Option<TwoElementParams> {
-        (name == "cat_soleus").then(presets::cat_soleus)
+        presets::two_element(name)
     }
     fn preset_names() -> Vec<String> {
-        vec!["cat_soleus".into()]
+        presets::two_element_names()
+            .into_iter()
+            .map(Into::into)
+            .collect()
     }
     fn length_scale_mm(p: &TwoElementParams) -> f64 {
         p.l_opt_mm

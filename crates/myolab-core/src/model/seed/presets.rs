@@ -76,6 +76,153 @@ pub fn cat_soleus_info() -> Vec<ParamInfo> {
     ]
 }
 
+/// Newtons per gram-force: Johnson et al. (2011) give their forces in grams.
+const NEWTONS_PER_GRAM_FORCE: f64 = 9.80665e-3;
+
+/// The five values Johnson, Jindrich, Zhong, Roy & Edgerton (2011, IEEE Trans Biomed Eng
+/// 58:3328) give per rat hindlimb muscle that a two-element preset takes: optimal fibre
+/// length `l0`, pennation `θ0`, maximum isometric force and maximum shortening velocity as
+/// measured in situ ("physiological"), and their model's tendon slack length. Means of their
+/// table as transcribed in the UVA-MAMP-Lab/RatHindlimb repository
+/// (`data/parameters/johnson_2011_parameters.csv`); the paper's own table could not be reached
+/// from here to check them against (docs/models.md says so).
+struct RatMuscle {
+    l0_mm: f64,
+    theta0_deg: f64,
+    p0_g: f64,
+    vmax_mm_per_s: f64,
+    tendon_slack_mm: f64,
+}
+
+/// Johnson et al. (2011): soleus, l0 16.0 ± 5.1 mm, θ0 4 ± 9°, P0 234 ± 29 g, v_max
+/// 93 ± 11 mm/s, tendon slack 9.5 ± 0.5 mm.
+const RAT_SOLEUS: RatMuscle = RatMuscle {
+    l0_mm: 16.0,
+    theta0_deg: 4.0,
+    p0_g: 234.0,
+    vmax_mm_per_s: 93.0,
+    tendon_slack_mm: 9.5,
+};
+/// Johnson et al. (2011): medial gastrocnemius, l0 14.6 ± 0.4 mm, θ0 13 ± 4°, P0 1364 ± 30 g,
+/// v_max 238 ± 6 mm/s, tendon slack 9.1 ± 0.3 mm.
+const RAT_MEDIAL_GASTROCNEMIUS: RatMuscle = RatMuscle {
+    l0_mm: 14.6,
+    theta0_deg: 13.0,
+    p0_g: 1364.0,
+    vmax_mm_per_s: 238.0,
+    tendon_slack_mm: 9.1,
+};
+/// Johnson et al. (2011): extensor digitorum longus, l0 13.7 ± 1.0 mm, θ0 10 ± 3°,
+/// P0 265 ± 65 g, v_max 205 ± 13 mm/s, tendon slack 9.0 ± 0.4 mm.
+const RAT_EDL: RatMuscle = RatMuscle {
+    l0_mm: 13.7,
+    theta0_deg: 10.0,
+    p0_g: 265.0,
+    vmax_mm_per_s: 205.0,
+    tendon_slack_mm: 9.0,
+};
+
+/// A rat muscle: Johnson et al.'s five values; every other value is cat soleus's, taken for
+/// want of a measurement on this muscle (assumed, and what `myolab characterize` fits).
+fn rat(m: &RatMuscle) -> TwoElementParams {
+    TwoElementParams {
+        f_max_n: m.p0_g * NEWTONS_PER_GRAM_FORCE,
+        l_opt_mm: m.l0_mm,
+        tendon_slack_mm: m.tendon_slack_mm,
+        pennation_deg: m.theta0_deg,
+        v_max_lopt_per_s: m.vmax_mm_per_s / m.l0_mm,
+        ..cat_soleus()
+    }
+}
+
+/// What each value of a rat preset rests on: the five of Johnson et al. (2011), the rest
+/// cat soleus's rows marked assumed.
+fn rat_info(m: &RatMuscle) -> Vec<ParamInfo> {
+    const JOHNSON: &str = "Johnson et al. (2011) IEEE Trans Biomed Eng 58:3328 (their table, as transcribed; docs/models.md)";
+    let p = rat(m);
+    cat_soleus_info()
+        .into_iter()
+        .map(|row| {
+            let (basis, source) = match row.name {
+                "f_max_n" => (Basis::Measured, "Johnson et al. (2011) IEEE Trans Biomed Eng 58:3328: P0 measured in situ (g, × 9.807 mN/g)"),
+                "l_opt_mm" | "pennation_deg" => (Basis::Measured, JOHNSON),
+                "v_max_lopt_per_s" => (Basis::Derived, "derived: v_max measured in situ (mm/s, Johnson et al. 2011) / l_opt"),
+                "tendon_slack_mm" => (Basis::Assumed, "Johnson et al. (2011): their hindlimb model's tendon slack length, a model value rather than a measurement of the isolated tendon"),
+                // an assumption for cat soleus stays one, on its own source
+                _ if row.basis == Basis::Assumed => (row.basis, row.source),
+                _ => (Basis::Assumed, "cat_soleus's value, taken for want of a measurement on this muscle (fit it: myolab characterize)"),
+            };
+            ParamInfo {
+                default: p.get(row.name).expect("cat soleus's rows name its parameters"),
+                basis,
+                source,
+                ..row
+            }
+        })
+        .collect()
+}
+
+pub fn rat_soleus() -> TwoElementParams {
+    rat(&RAT_SOLEUS)
+}
+pub fn rat_medial_gastrocnemius() -> TwoElementParams {
+    rat(&RAT_MEDIAL_GASTROCNEMIUS)
+}
+pub fn rat_edl() -> TwoElementParams {
+    rat(&RAT_EDL)
+}
+
+/// A two-element preset: its name (`[model] preset`, `--preset`), the muscle, its values and
+/// what each rests on.
+pub struct TwoElementPreset {
+    pub name: &'static str,
+    pub muscle: &'static str,
+    pub params: fn() -> TwoElementParams,
+    pub info: fn() -> Vec<ParamInfo>,
+}
+
+/// Every two-element preset, the default (cat soleus) first. The only list: experiments,
+/// plans, characterize and `myolab models` all read it.
+pub const TWO_ELEMENT_PRESETS: [TwoElementPreset; 4] = [
+    TwoElementPreset {
+        name: "cat_soleus",
+        muscle: "cat soleus (Felis catus), Perreault et al.'s muscle",
+        params: cat_soleus,
+        info: cat_soleus_info,
+    },
+    TwoElementPreset {
+        name: "rat_soleus",
+        muscle: "rat soleus (Rattus norvegicus), slow",
+        params: rat_soleus,
+        info: || rat_info(&RAT_SOLEUS),
+    },
+    TwoElementPreset {
+        name: "rat_medial_gastrocnemius",
+        muscle: "rat medial gastrocnemius (Rattus norvegicus), fast",
+        params: rat_medial_gastrocnemius,
+        info: || rat_info(&RAT_MEDIAL_GASTROCNEMIUS),
+    },
+    TwoElementPreset {
+        name: "rat_edl",
+        muscle: "rat extensor digitorum longus (Rattus norvegicus), fast",
+        params: rat_edl,
+        info: || rat_info(&RAT_EDL),
+    },
+];
+
+/// The two-element preset `name`.
+pub fn two_element(name: &str) -> Option<TwoElementParams> {
+    TWO_ELEMENT_PRESETS
+        .iter()
+        .find(|p| p.name == name)
+        .map(|p| (p.params)())
+}
+
+/// The two-element presets' names, the default first.
+pub fn two_element_names() -> Vec<&'static str> {
+    TWO_ELEMENT_PRESETS.iter().map(|p| p.name).collect()
+}
+
 /// Table 1 of Blümel et al. (2012): k1 (μN), k2 (1/mm), curv_ω for muscles A-I.
 pub const BLUEMEL_TABLE1: [(char, f64, f64, f64); 9] = [
     ('A', 1.53, 4.87, 4.37),
@@ -144,7 +291,10 @@ mod tests {
 
     #[test]
     fn all_presets_construct() {
-        TwoElement::new(cat_soleus()).unwrap();
+        for p in &TWO_ELEMENT_PRESETS {
+            TwoElement::new((p.params)()).unwrap();
+        }
+        assert!(two_element("mouse_soleus").is_none());
         for (m, ..) in BLUEMEL_TABLE1 {
             FourElement::new(stick_insect(m).unwrap()).unwrap();
         }
@@ -154,7 +304,11 @@ mod tests {
 
     #[test]
     fn every_preset_value_says_what_it_rests_on_as_its_source_does() {
-        let infos = [cat_soleus_info(), stick_insect_info()];
+        let infos: Vec<_> = TWO_ELEMENT_PRESETS
+            .iter()
+            .map(|p| (p.info)())
+            .chain([stick_insect_info()])
+            .collect();
         for p in infos.iter().flatten() {
             // a myolab choice or regularisation is assumed; a value computed from others is
             // derived; the rest cite a measurement, except where the source says the value is
@@ -168,10 +322,45 @@ mod tests {
         }
         let count = |b| infos.iter().flatten().filter(|p| p.basis == b).count();
         // cat soleus: l_opt, pennation, the force-length shape (3), v_max, tendon strain;
-        // stick insect: Table 1's k1, k2, curv_omega
-        assert_eq!(count(Basis::Measured), 10);
-        assert_eq!(count(Basis::Derived), 2);
-        assert_eq!(count(Basis::Assumed), 19);
+        // each rat muscle: F_max, l_opt, pennation (v_max derived); stick insect: Table 1's
+        // k1, k2, curv_omega
+        assert_eq!(count(Basis::Measured), 10 + 3 * 3);
+        assert_eq!(count(Basis::Derived), 2 + 3);
+        assert_eq!(count(Basis::Assumed), 19 + 3 * 13);
+    }
+
+    #[test]
+    fn a_preset_documents_the_values_it_holds() {
+        for preset in &TWO_ELEMENT_PRESETS {
+            let p = (preset.params)();
+            let info = (preset.info)();
+            assert_eq!(info.len(), crate::model::TwoElementParams::NAMES.len());
+            for row in info {
+                assert_eq!(
+                    Some(row.default),
+                    p.get(row.name),
+                    "{} {}",
+                    preset.name,
+                    row.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn rat_presets_hold_johnson_et_al_values_in_myolab_units() {
+        // 234 g-force = 2.295 N; 93 mm/s over 16 mm = 5.81 l_opt/s
+        let s = rat_soleus();
+        assert!((s.f_max_n - 2.2948).abs() < 1e-3, "{}", s.f_max_n);
+        assert!((s.v_max_lopt_per_s - 5.8125).abs() < 1e-9);
+        // the fast muscles shorten about three times faster per fibre length
+        let mg = rat_medial_gastrocnemius();
+        assert!((mg.v_max_lopt_per_s - 238.0 / 14.6).abs() < 1e-9);
+        assert!((mg.f_max_n - 13.376).abs() < 1e-3);
+        assert!(rat_edl().v_max_lopt_per_s > 2.5 * s.v_max_lopt_per_s);
+        // what Johnson et al. do not give is cat soleus's
+        assert_eq!(s.fl_omega, cat_soleus().fl_omega);
+        assert_eq!(mg.tendon_strain_at_fmax, cat_soleus().tendon_strain_at_fmax);
     }
 
     #[test]
