@@ -250,7 +250,9 @@ def inspect(
 
 def models() -> List[Dict[str, Any]]:
     """Every model, its parameters, units, defaults, what each default rests on (``basis``:
-    ``measured``, ``derived`` or ``assumed``) and sources (``myolab models --json``)."""
+    ``measured``, ``derived`` or ``assumed``) and sources (``myolab models --json``). The
+    ``parameters`` table holds the first preset's values; ``other_presets`` (two_element only)
+    holds each other preset's own table (``name``, ``muscle``, ``parameters``)."""
     return json.loads(_myolab.models())
 
 

@@ -237,6 +237,14 @@ fn mahalanobis_squared(c: &Characterization, truths: &[(&str, f64)]) -> f64 {
     d.iter().zip(&y).map(|(a, b)| a * b).sum()
 }
 
+/// The joint test of the named estimates ([`mahalanobis_squared`]): inside χ²'s 95 % region
+/// for as many degrees of freedom as names. `what` names the set in the printed line.
+fn assert_jointly_within_95(c: &Characterization, what: &str, truths: &[(&str, f64)]) {
+    let (d2, limit) = (mahalanobis_squared(c, truths), CHI2_95[truths.len()]);
+    println!("{what} ({}): d² = {d2:.2} (χ² 95 %: {limit})", truths.len());
+    assert!(d2 < limit, "{what}: d² = {d2}");
+}
+
 /// Characterize `recs` without testing the slow activation component (two fits fewer).
 fn characterize_without_slow_test(recs: &[MuscleRecording]) -> Characterization {
     characterize(
@@ -566,12 +574,7 @@ fn isometric_tetani_at_seven_lengths_determine_the_force_length_shape() {
     // the four are strongly correlated (a wider curve with less skew, shifted): they are
     // tested jointly, as the 2-SE test of one is tested alone. Here β alone sits at z = -2.02
     // while the four together are at d² = 4.1 against χ²₄'s 95 % point of 9.49
-    let d2 = mahalanobis_squared(&c, &shape);
-    println!(
-        "force-length shape: d² = {d2:.2} (χ²₄ 95 %: {})",
-        CHI2_95[4]
-    );
-    assert!(d2 < CHI2_95[4], "d² = {d2}");
+    assert_jointly_within_95(&c, "force-length shape", &shape);
     let mut all: Vec<(&str, f64)> = shape.to_vec();
     all.extend([
         ("f_max_n", 20.0),
@@ -583,13 +586,7 @@ fn isometric_tetani_at_seven_lengths_determine_the_force_length_shape() {
         all.push((n, m.activation.get(n).unwrap()));
     }
     assert_eq!(all.len(), c.report.estimates.len());
-    let d2 = mahalanobis_squared(&c, &all);
-    println!(
-        "all {}: d² = {d2:.2} (χ² 95 %: {})",
-        all.len(),
-        CHI2_95[all.len()]
-    );
-    assert!(d2 < CHI2_95[all.len()], "d² = {d2}");
+    assert_jointly_within_95(&c, "all", &all);
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
     // four of those lengths fix the width only: the exponents stay assumed
     let four: Vec<MuscleRecording> = [0, 2, 4, 6, 7].iter().map(|&k| recs[k].clone()).collect();
@@ -1346,9 +1343,8 @@ fn the_four_element_model_is_characterized_from_its_own_recordings_and_predicts_
             c.report.correlation[at(a)][at(b)]
         );
     }
-    let d2 = mahalanobis_squared(&c, &truths);
-    eprintln!("all 11: d² = {d2:.2} (χ²₁₁ 95 %: {})", CHI2_95[11]);
-    assert!(d2 < CHI2_95[11], "d² = {d2}");
+    assert_eq!(truths.len(), 11);
+    assert_jointly_within_95(&c, "all", &truths);
     // what these recordings do not determine is named
     for name in [
         "gompertz_a",
@@ -1420,13 +1416,7 @@ fn a_rat_muscle_is_characterized_from_its_own_preset_without_given_lengths() {
     // the eight are correlated (F_max with the active-state width at −0.99 and with τ_act
     // at −0.92, v_max with the curvature at −0.99): tested jointly, as the force-length shape above. Alone F_max sits at z = −2.09
     // while the eight together are at d² = 7.4 against χ²₈'s 95 % point of 15.5
-    let d2 = mahalanobis_squared(&c, &truths);
-    println!(
-        "all {}: d² = {d2:.2} (χ² 95 %: {})",
-        truths.len(),
-        CHI2_95[truths.len()]
-    );
-    assert!(d2 < CHI2_95[truths.len()], "d² = {d2}");
+    assert_jointly_within_95(&c, "all", &truths);
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
     // the lengths nobody fitted are the rat's, not cat soleus's
     let fitted = hill(&c.muscle).params();
