@@ -369,7 +369,7 @@ def characterize(
 ) -> Dict[str, Any]:
     """Characterize a muscle from its own recordings, as ``myolab characterize``
     (docs/characterize.md): each recording recognised (twitch, tetanus, work loop, ramp,
-    passive), the ``model`` (``"two_element"``, or ``"four_element"``: Blümel et al.'s, massless)
+    passive, isotonic: fitted against its servo lever), the ``model`` (``"two_element"``, or ``"four_element"``: Blümel et al.'s, massless)
     and the stimulus-driven ``activation`` (``"first_order"`` or ``"low_pass"``) fitted in
     stages, then jointly. ``preset`` defaults to the model's (``cat_soleus``,
     ``stick_insect_A``; ``--preset``; ``models()`` lists the others, e.g.
@@ -420,7 +420,8 @@ def predict(
     Returns the dict ``predict --json`` prints (``recordings``: ``file``, ``kind``,
     ``percent_rms``, ``nrmsd``, ``rmse``, …) with, per recording, ``trace``: ``time_s``,
     ``length_mm``, ``measured_above_rest_N``, ``predicted_above_rest_N`` and ``activation``
-    arrays (the columns of ``predict --out``'s CSV)."""
+    arrays, and ``predicted_length_mm`` for an isotonic recording (the columns of ``predict
+    --out``'s CSV; ``compared`` says what the scores compare)."""
     out, traces, warnings = _myolab.predict(
         os.fspath(muscle),
         _paths(recordings),
@@ -428,7 +429,8 @@ def predict(
     )
     _warn(warnings)
     result = json.loads(out)
-    names = ("time_s", "length_mm", "measured_above_rest_N", "predicted_above_rest_N", "activation")
+    names = ("time_s", "length_mm", "measured_above_rest_N", "predicted_above_rest_N", "activation",
+             "predicted_length_mm")
     for rec, arrays in zip(result["recordings"], traces):
         rec["trace"] = dict(zip(names, arrays))
     return result

@@ -582,16 +582,16 @@ fn predict<'py>(
     let traces = results
         .iter()
         .map(|p| {
-            arrays(
-                py,
-                &[
-                    p.time_s.clone(),
-                    p.length_mm.clone(),
-                    p.measured_n.clone(),
-                    p.predicted_n.clone(),
-                    p.activation.clone(),
-                ],
-            )
+            let mut columns = vec![
+                p.time_s.clone(),
+                p.length_mm.clone(),
+                p.measured_n.clone(),
+                p.predicted_n.clone(),
+                p.activation.clone(),
+            ];
+            // an isotonic recording's predicted length, as predict --out's CSV has it
+            columns.extend(p.predicted_length_mm.clone());
+            arrays(py, &columns)
         })
         .collect();
     Ok((

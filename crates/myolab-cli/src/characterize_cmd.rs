@@ -169,15 +169,24 @@ fn print_characterization(c: &Characterization, json: bool) {
     for a in &c.assumed {
         println!("  {:<22} {:>12.6}  ({})", a.name, a.value, a.determined_by);
     }
-    println!("per recording (force above rest):");
+    println!("per recording (force above rest; on an isotonic lever, the shortening):");
     for r in &c.recordings {
-        println!(
-            "  {} ({}): RMSE {:.4} N, {:.2} % RMS",
-            r.file,
-            r.kind.as_str(),
-            r.rmse_n,
-            r.percent_rms
-        );
+        match r.rmse_mm {
+            Some(mm) => println!(
+                "  {} ({}): shortening RMSE {mm:.4} mm, {:.2} % RMS (force RMSE {:.4} N)",
+                r.file,
+                r.kind.as_str(),
+                r.percent_rms,
+                r.rmse_n
+            ),
+            None => println!(
+                "  {} ({}): RMSE {:.4} N, {:.2} % RMS",
+                r.file,
+                r.kind.as_str(),
+                r.rmse_n,
+                r.percent_rms
+            ),
+        }
     }
     for w in &c.warnings {
         println!("warning: {w}");
@@ -197,7 +206,7 @@ fn figure(title: &str, p: &Predicted, r: &MuscleRecording) -> Figure {
         predicted: &p.predicted_n,
         length_axis: "length (mm)",
         length_mm: &p.length_mm,
-        predicted_length_mm: None,
+        predicted_length_mm: p.predicted_length_mm.as_deref(),
         activation: Some(&p.activation),
         stimuli: &r.stimuli_s,
         shaded: &[],
@@ -238,25 +247,43 @@ pub fn predict_cmd(
     if let Some(dir) = out {
         let staged = StagedDir::begin(dir, "predict")?;
         for ((p, r), stem) in results.iter().zip(&recs).zip(stems(recordings)) {
+            // an isotonic recording's predicted length beside its recorded one
             let mut s = String::from(
-                "time_s,length_mm,measured_above_rest_N,predicted_above_rest_N,activation\n",
+                "time_s,length_mm,measured_above_rest_N,predicted_above_rest_N,activation",
             );
+            s.push_str(match p.predicted_length_mm {
+                Some(_) => ",predicted_length_mm\n",
+                None => "\n",
+            });
             for k in 0..p.time_s.len() {
-                writeln!(
+                write!(
                     s,
                     "{},{},{},{},{}",
                     p.time_s[k], p.length_mm[k], p.measured_n[k], p.predicted_n[k], p.activation[k]
                 )
                 .expect("string write");
+                match &p.predicted_length_mm {
+                    Some(l) => writeln!(s, ",{}", l[k]),
+                    None => writeln!(s),
+                }
+                .expect("string write");
             }
             write_string_atomic(&staged.path().join(format!("{stem}.csv")), &s)?;
             if plot {
-                let title = format!(
-                    "{} ({}): predicted from its own length and stimulus, {:.1} % RMS",
-                    r.path.display(),
-                    r.kind.as_str(),
-                    p.percent_rms
-                );
+                let title = match p.predicted_length_mm {
+                    Some(_) => format!(
+                        "{} ({}): predicted from its own stimulus against its lever, {:.1} % RMS of the shortening",
+                        r.path.display(),
+                        r.kind.as_str(),
+                        p.percent_rms
+                    ),
+                    None => format!(
+                        "{} ({}): predicted from its own length and stimulus, {:.1} % RMS",
+                        r.path.display(),
+                        r.kind.as_str(),
+                        p.percent_rms
+                    ),
+                };
                 write_string_atomic(
                     &staged.path().join(format!("{stem}.svg")),
                     &figure(&title, p, r).to_svg(),
@@ -276,8 +303,12 @@ pub fn predict_cmd(
         );
     } else {
         for p in &results {
+            let (what, unit) = match p.compared {
+                "shortening_mm" => ("shortening: ", "mm"),
+                _ => ("", "N"),
+            };
             println!(
-                "{} ({}, {} stimuli): {:.2} % RMS, NRMSD {:.2} %, RMSE {:.4} N",
+                "{} ({}, {} stimuli): {what}{:.2} % RMS, NRMSD {:.2} %, RMSE {:.4} {unit}",
                 p.file,
                 p.kind.as_str(),
                 p.stimuli,

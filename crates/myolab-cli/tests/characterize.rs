@@ -136,6 +136,41 @@ fn characterize_then_predict_held_out_loops_from_their_own_stimulus() {
         serde_json::from_str(&std::fs::read_to_string(out.join("predictions.json")).unwrap())
             .unwrap();
     assert_eq!(written, p);
+
+    // the same muscle in a tetanus against 7 N on a servo lever: recognised as isotonic,
+    // predicted against its lever and scored on its shortening. Characterized from length-
+    // driven recordings alone, it predicts the lever's shortening to 8.3 µm (0.27 % RMS),
+    // 1.7 times the length noise of 5 µm (a prediction across protocols; fitted on lever
+    // recordings, the pipeline's test predicts a held-out load at the noise)
+    let out = dir.path().join("pred-isotonic");
+    let p = run_json([
+        "predict".as_ref(),
+        muscle.as_os_str(),
+        example("isotonic-7N.csv").as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--plot".as_ref(),
+        "--json".as_ref(),
+    ]);
+    let r = &p["recordings"][0];
+    assert_eq!(
+        (r["kind"].as_str(), r["compared"].as_str()),
+        (Some("isotonic"), Some("shortening_mm"))
+    );
+    let mm = r["rmse"].as_f64().unwrap();
+    let force = r["rmse_force_n"].as_f64().unwrap();
+    eprintln!("isotonic-7N: shortening RMSE {mm} mm, force RMSE {force} N");
+    assert!(mm < 0.01, "{mm} mm");
+    assert!(force < 0.03, "{force} N");
+    let csv = std::fs::read_to_string(out.join("isotonic-7N.csv")).unwrap();
+    assert!(
+        csv.starts_with("time_s,length_mm,measured_above_rest_N,predicted_above_rest_N,activation,predicted_length_mm\n"),
+        "{}",
+        &csv[..120]
+    );
+    assert_eq!(csv.lines().nth(1).unwrap().split(',').count(), 6);
+    let svg = std::fs::read_to_string(out.join("isotonic-7N.svg")).unwrap();
+    assert!(svg.contains("against its lever"));
 }
 
 #[test]

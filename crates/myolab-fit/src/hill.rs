@@ -96,10 +96,14 @@ pub enum TraceBoundary {
     /// [`myolab_core::boundary::ServoLever`]): it holds the muscle at `set_length_mm` (mm, on
     /// the recording's scale, before the offset) until the muscle's force exceeds
     /// `threshold_n` (N), then yields at that force. The model's length (mm, on the same
-    /// scale) is compared with the recorded length.
+    /// scale) is compared with the recorded length. With `threshold_above_rest`, the
+    /// threshold is a force above the model's own at rest at the set length (its relaxed
+    /// equilibrium under the window's first activation), as `myolab characterize` reads it
+    /// from a recording's force above rest; otherwise an absolute force.
     Isotonic {
         set_length_mm: f64,
         threshold_n: f64,
+        threshold_above_rest: bool,
     },
 }
 
@@ -597,15 +601,21 @@ fn lever_boundary<const N: usize, M: MuscleModel<N>>(
     let TraceBoundary::Isotonic {
         set_length_mm,
         threshold_n,
+        threshold_above_rest,
     } = d.boundary
     else {
         return Err("a lever's trace needs an isotonic drive".into());
     };
-    let lever = ServoLever::new(
-        d.offset_mm + set_length_mm,
-        threshold_n / m.force_unit().in_newtons(),
-    )
-    .map_err(|e| e.to_string())?;
+    let set = d.offset_mm + set_length_mm;
+    let rest = if threshold_above_rest {
+        let p = m.at_activation(d.activation.value(0.0));
+        let y = m.equilibrium(&p, set).map_err(|e| e.to_string())?;
+        m.output_force(&p, myolab_core::model::Drive::Length { length_mm: set }, &y)
+    } else {
+        0.0
+    };
+    let lever = ServoLever::new(set, threshold_n / m.force_unit().in_newtons() + rest)
+        .map_err(|e| e.to_string())?;
     Ok(Boundary::Isotonic(lever))
 }
 

@@ -9,8 +9,9 @@
 //! lever `weight · (L_model − L_measured)` in millimetres ([`crate::hill::TraceBoundary`]).
 
 use crate::hill::{
-    above_rest, observed_hill, rest_offsets, rmse_per_window, sampled_observed, window_inputs,
-    Drive, FreeParameter, TraceIntegrator, TraceWindow, LENGTH_OFFSET,
+    above_rest, lever_with_history, observed_hill, rest_offsets, rmse_per_window, sampled_lever,
+    sampled_observed, window_inputs, Drive, FreeParameter, TraceIntegrator, TraceWindow,
+    LENGTH_OFFSET,
 };
 use crate::{levenberg_marquardt, Bound, Fit, FitError, Options, Residuals};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
@@ -35,6 +36,10 @@ pub trait TraceModel: Sized + Sync {
     /// force (N) under length control, the length (mm, before the offset) under an
     /// isotonic lever.
     fn observed(&self, d: &Drive<'_>) -> Result<Vec<f64>, String>;
+    /// Under the drive's isotonic lever: the length (mm, before the offset) and the force
+    /// (N) at the sample times ([`crate::hill::sampled_lever`]); an error under length
+    /// control.
+    fn lever(&self, d: &Drive<'_>) -> Result<(Vec<f64>, Vec<f64>), String>;
     /// The force (N) at `times_s` (from 0) under muscle-tendon lengths `lengths_mm` and
     /// activation `act`, from the equilibrium at the first sample.
     fn force_n(
@@ -70,6 +75,9 @@ impl TraceModel for TwoElement {
     fn observed(&self, d: &Drive<'_>) -> Result<Vec<f64>, String> {
         observed_hill(self, d)
     }
+    fn lever(&self, d: &Drive<'_>) -> Result<(Vec<f64>, Vec<f64>), String> {
+        lever_with_history(self, None, d)
+    }
 }
 
 /// The four-element model in its massless limit, as the Blümel study fits and scores it:
@@ -96,6 +104,29 @@ impl TraceModel for FourElementMassless {
     fn observed(&self, d: &Drive<'_>) -> Result<Vec<f64>, String> {
         sampled_observed(self, d)
     }
+    fn lever(&self, d: &Drive<'_>) -> Result<(Vec<f64>, Vec<f64>), String> {
+        sampled_lever(self, d)
+    }
+}
+
+/// Run `f` on the drive of window `w` with the length offset and stimulus activation given;
+/// its errors name the window.
+fn on_window_drive<T>(
+    offset_mm: f64,
+    stimulus_activation: &StimulusActivation,
+    w: &TraceWindow,
+    f: impl FnOnce(&Drive<'_>) -> Result<T, String>,
+) -> Result<T, String> {
+    let (times, lengths, act) = window_inputs(offset_mm, Some(stimulus_activation), w)?;
+    f(&Drive {
+        boundary: w.boundary,
+        offset_mm,
+        times_s: &times,
+        lengths_mm: &lengths,
+        activation: &act,
+        integrator: w.integrator,
+    })
+    .map_err(|e| format!("{}: {e}", w.name))
 }
 
 /// The model's force (N) through window `w` with the length offset and stimulus activation
@@ -107,19 +138,20 @@ pub fn simulate_window<M: TraceModel>(
     stimulus_activation: &StimulusActivation,
     w: &TraceWindow,
 ) -> Result<Vec<f64>, String> {
-    let (times, lengths, act) = window_inputs(offset_mm, Some(stimulus_activation), w)?;
-    let mut f = m
-        .observed(&Drive {
-            boundary: w.boundary,
-            offset_mm,
-            times_s: &times,
-            lengths_mm: &lengths,
-            activation: &act,
-            integrator: w.integrator,
-        })
-        .map_err(|e| format!("{}: {e}", w.name))?;
+    let mut f = on_window_drive(offset_mm, stimulus_activation, w, |d| m.observed(d))?;
     above_rest(w, &mut f);
     Ok(f)
+}
+
+/// The model through window `w`, which must be on an isotonic lever: its length (mm,
+/// before the offset) and its force (N, absolute: the lever compares it with its threshold).
+pub fn simulate_lever_window<M: TraceModel>(
+    m: &M,
+    offset_mm: f64,
+    stimulus_activation: &StimulusActivation,
+    w: &TraceWindow,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    on_window_drive(offset_mm, stimulus_activation, w, |d| m.lever(d))
 }
 
 /// A trace fit: the model family's parameters, the length offset and the stimulus

@@ -139,14 +139,21 @@ pub struct Stage {
     pub converged: bool,
 }
 
-/// How well the joint fit reproduces each recording (force above rest).
+/// How well the joint fit reproduces each recording: force above rest, or on an isotonic
+/// lever its shortening (`compared`, as [`crate::muscle::Predicted`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct RecordingFit {
     pub file: String,
     pub kind: Kind,
     pub samples: usize,
     pub stimuli: usize,
+    pub compared: &'static str,
+    /// The force's RMSE (N), whatever is compared.
     pub rmse_n: f64,
+    /// The shortening's RMSE (mm), on an isotonic lever.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rmse_mm: Option<f64>,
+    /// Of what is compared.
     pub percent_rms: f64,
 }
 
@@ -580,13 +587,14 @@ fn median_length(r: &MuscleRecording) -> f64 {
 
 /// The recorded length taken as L0 (fibre at l_opt, tendon at its slack length) when the
 /// offset is neither given nor determined: an isometric recording's length; a work loop's
-/// centre (its median); and for a passive stretch or a ramp the length at rest, before the
+/// centre (its median); and for a passive stretch, a ramp or an isotonic contraction (its set
+/// length) the length at rest, before the
 /// movement, since those depart from the resting length (their median lies partway along the
 /// movement: on a 6 mm stretch that put the model's rest 3 mm below the slack of its parallel
 /// element, and the passive fit into a degenerate linear spring).
 fn reference_length(r: &MuscleRecording) -> f64 {
     match r.kind {
-        Kind::Passive | Kind::Ramp => r.rest_length_mm(),
+        Kind::Passive | Kind::Ramp | Kind::Isotonic => r.rest_length_mm(),
         Kind::Twitch | Kind::Tetanus | Kind::WorkLoop => median_length(r),
     }
 }
@@ -677,7 +685,7 @@ fn characterize_as<F: Family>(
         .collect();
     let dynamic: Vec<&MuscleRecording> = recs
         .iter()
-        .filter(|r| matches!(r.kind, Kind::WorkLoop | Kind::Ramp))
+        .filter(|r| matches!(r.kind, Kind::WorkLoop | Kind::Ramp | Kind::Isotonic))
         .collect();
     let mut plan: Vec<StagePlan> = Vec::new();
     if !passive.is_empty() {
@@ -915,7 +923,9 @@ fn characterize_as<F: Family>(
             kind: r.kind,
             samples: p.samples,
             stimuli: p.stimuli,
-            rmse_n: p.rmse,
+            compared: p.compared,
+            rmse_n: p.rmse_force_n,
+            rmse_mm: r.lever.map(|_| p.rmse),
             percent_rms: p.percent_rms,
         });
     }

@@ -14,8 +14,8 @@ use myolab_core::activation::{StimulusActivation, StimulusDynamics};
 use myolab_core::metrics;
 use myolab_core::model::history::History;
 use myolab_core::model::{FourElementMassless, TwoElement};
-use myolab_fit::hill::{TraceActivation, TraceIntegrator, TraceWindow};
-use myolab_fit::trace::{simulate_window, TraceModel};
+use myolab_fit::hill::{TraceActivation, TraceBoundary, TraceIntegrator, TraceWindow};
+use myolab_fit::trace::{simulate_lever_window, simulate_window, TraceModel};
 use myolab_io::csv_source::ColumnMap;
 use myolab_io::recording::Role;
 use serde::{Deserialize, Serialize};
@@ -60,6 +60,11 @@ pub enum Kind {
     WorkLoop,
     /// Stimuli during a movement in one direction (a ramp, a stretch or a release).
     Ramp,
+    /// An afterloaded isotonic contraction on a servo lever (Blümel et al. 2012, section
+    /// 2.4): held at its set length until its force reaches the lever's threshold, the muscle
+    /// shortens at that force and is returned to the set length as it relaxes
+    /// ([`IsotonicLever`]).
+    Isotonic,
 }
 
 impl Kind {
@@ -70,6 +75,7 @@ impl Kind {
             Kind::Tetanus => "tetanus",
             Kind::WorkLoop => "work_loop",
             Kind::Ramp => "ramp",
+            Kind::Isotonic => "isotonic",
         }
     }
 
@@ -91,8 +97,28 @@ pub struct MuscleRecording {
     pub baseline_n: f64,
     pub rest_samples: usize,
     pub kind: Kind,
+    /// The lever of an isotonic recording ([`Kind::Isotonic`]).
+    pub lever: Option<IsotonicLever>,
     /// The readers' warnings.
     pub warnings: Vec<String>,
+}
+
+/// The servo lever an isotonic recording was made on, as read from the recording
+/// ([`detect_isotonic`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IsotonicLever {
+    /// The length it holds the muscle at (mm, on the recording's scale): the mean length at
+    /// rest, an estimate whose error the fit carries into its standard errors.
+    pub set_length_mm: f64,
+    /// The force it yields at (N above rest): the median force above rest while the muscle
+    /// is away from the set length. Above rest, as characterize compares every force: the
+    /// model's lever yields at this much above the model's own force at rest at the set
+    /// length (`threshold_above_rest`, [`myolab_fit::hill::TraceBoundary`]), whatever
+    /// preload the recording's baseline holds.
+    pub threshold_n: f64,
+    /// The weight of its length residuals: the force noise over the length noise (N/mm),
+    /// so that a millimetre of length counts as its noise does against the force's.
+    pub weight_n_per_mm: f64,
 }
 
 impl MuscleRecording {
@@ -101,18 +127,31 @@ impl MuscleRecording {
         self.force_n.iter().map(|f| f - self.baseline_n).collect()
     }
 
-    /// The recording as a trace window driven by its stimuli, force above rest.
+    /// The recording as a trace window driven by its stimuli: force above rest compared,
+    /// or, on an isotonic lever, the length (weighted by [`IsotonicLever::weight_n_per_mm`];
+    /// the rest samples' count then says how many the set length is the mean of).
     pub fn window(&self, integrator: TraceIntegrator) -> TraceWindow {
+        let (boundary, weight) = match self.lever {
+            None => (TraceBoundary::Length, 1.0),
+            Some(l) => (
+                TraceBoundary::Isotonic {
+                    set_length_mm: l.set_length_mm,
+                    threshold_n: l.threshold_n,
+                    threshold_above_rest: true,
+                },
+                l.weight_n_per_mm,
+            ),
+        };
         TraceWindow {
             name: self.path.display().to_string(),
             activation: TraceActivation::Stimuli(self.stimuli_s.clone()),
             times_s: self.time_s.clone(),
             lengths_mm: self.length_mm.clone(),
             forces_n: self.developed_n(),
-            weight: 1.0,
+            weight,
             integrator,
             rest_samples: self.rest_samples,
-            boundary: myolab_fit::hill::TraceBoundary::Length,
+            boundary,
         }
     }
 
@@ -154,8 +193,80 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// deviation for white noise (`MAD · 1.4826 / √2`). A smooth movement sampled finely adds
 /// little to it.
 pub(crate) fn length_noise_mm(l: &[f64]) -> f64 {
-    let d: Vec<f64> = l.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    sample_noise(l)
+}
+
+/// A signal's sample noise: the median absolute successive difference, scaled to a standard
+/// deviation for white noise.
+fn sample_noise(x: &[f64]) -> f64 {
+    let d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
     median(d) * 1.4826 / std::f64::consts::SQRT_2
+}
+
+/// The floors of the noise estimates behind an isotonic window's weight: 0.1 µm (below a
+/// lever's resolution) and 1 µN, so that a noiseless channel gives a finite weight.
+const LENGTH_NOISE_FLOOR_MM: f64 = 1e-4;
+const FORCE_NOISE_FLOOR_N: f64 = 1e-6;
+
+/// The afterloaded isotonic lever a stimulated recording with movement was made on, if it
+/// was (noises measured over the rest samples, or the whole recording when there are fewer
+/// than 10): away from its resting (set) length the force stays at one level, which it never
+/// exceeds, and the muscle is away from that length on the shortening side. In numbers,
+/// with `a` the samples farther from the set length than a tenth of the largest excursion
+/// and five times the length noise (at least 20 samples and 2 % of the recording), and
+/// `F` their median force above rest (more than 20 times the force noise): 90 % of `a`
+/// within `tol = max(0.05·F, 4·force noise)` of `F`, the force (a 5-sample moving mean) never
+/// above `F + tol`, and the median excursion of `a` a shortening. A length-controlled ramp
+/// under stimulation fails the first two (its force falls as it shortens and stood higher
+/// before); a ramp so slow that its force stays within 5 % would pass, and be fitted
+/// against a lever it was not on.
+pub fn detect_isotonic(
+    length_mm: &[f64],
+    developed_n: &[f64],
+    rest_samples: usize,
+) -> Option<IsotonicLever> {
+    let n = length_mm.len();
+    let rest_n = rest_samples.clamp(1, n);
+    let rest = &length_mm[..rest_n];
+    let set = rest.iter().sum::<f64>() / rest.len() as f64;
+    // the noises at rest, where the lever holds the length and no force is developed: over
+    // the movement, successive differences measure the speed as well (at 2 kHz a fibre
+    // shortening at 90 mm/s moves 0.045 mm a sample, nine times a typical noise)
+    let at_rest = |x: &[f64]| sample_noise(&x[..if rest_n >= 10 { rest_n } else { n }]);
+    let (noise_l, noise_f) = (at_rest(length_mm), at_rest(developed_n));
+    let excursion = length_mm
+        .iter()
+        .map(|l| (l - set).abs())
+        .fold(0.0, f64::max);
+    let away_from = (0.1 * excursion).max(5.0 * noise_l);
+    let away: Vec<usize> = (0..n)
+        .filter(|&k| (length_mm[k] - set).abs() > away_from)
+        .collect();
+    if away.len() < 20 || (away.len() as f64) < 0.02 * n as f64 {
+        return None;
+    }
+    let plateau = median(away.iter().map(|&k| developed_n[k]).collect());
+    // (written so that a NaN force refuses too)
+    if !(plateau > 20.0 * noise_f) {
+        return None;
+    }
+    let tol = (0.05 * plateau).max(4.0 * noise_f);
+    let near = away
+        .iter()
+        .filter(|&&k| (developed_n[k] - plateau).abs() <= tol)
+        .count();
+    let highest = developed_n
+        .windows(5.min(n))
+        .map(|w| w.iter().sum::<f64>() / w.len() as f64)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let shortening = median(away.iter().map(|&k| length_mm[k] - set).collect()) < 0.0;
+    (near as f64 >= 0.9 * away.len() as f64 && highest <= plateau + tol && shortening).then(|| {
+        IsotonicLever {
+            set_length_mm: set,
+            threshold_n: plateau,
+            weight_n_per_mm: noise_f.max(FORCE_NOISE_FLOOR_N) / noise_l.max(LENGTH_NOISE_FLOOR_MM),
+        }
+    })
 }
 
 /// What a recording is, from its length and stimuli. The length "moves" when its range
@@ -386,12 +497,23 @@ fn read_data(
             format!("the first stimulus ({rest_end} s) comes at the first sample: the recording has no rest before it, so its baseline is unknown"),
         ));
     }
-    let kind = classify(&length_mm, stimuli.len());
+    let baseline_n = rest.iter().sum::<f64>() / rest.len() as f64;
+    let mut kind = classify(&length_mm, stimuli.len());
+    let lever = matches!(kind, Kind::Ramp | Kind::WorkLoop)
+        .then(|| {
+            let developed: Vec<f64> = force_n.iter().map(|f| f - baseline_n).collect();
+            detect_isotonic(&length_mm, &developed, rest.len())
+        })
+        .flatten();
+    if lever.is_some() {
+        kind = Kind::Isotonic;
+    }
     Ok(MuscleRecording {
         path: path.to_path_buf(),
-        baseline_n: rest.iter().sum::<f64>() / rest.len() as f64,
+        baseline_n,
         rest_samples: rest.len(),
         kind,
+        lever,
         warnings: rec.header.warnings.clone(),
         time_s: rec.time_s,
         length_mm,
@@ -497,6 +619,20 @@ impl Model {
         match self {
             Model::TwoElement(m) => simulate_window(m, offset_mm, activation, w),
             Model::FourElement(m) => simulate_window(m, offset_mm, activation, w),
+        }
+    }
+
+    /// The length (mm, before the offset) and force (N) through window `w` on its isotonic
+    /// lever.
+    pub fn lever(
+        &self,
+        offset_mm: f64,
+        activation: &StimulusActivation,
+        w: &TraceWindow,
+    ) -> std::result::Result<(Vec<f64>, Vec<f64>), String> {
+        match self {
+            Model::TwoElement(m) => simulate_lever_window(m, offset_mm, activation, w),
+            Model::FourElement(m) => simulate_lever_window(m, offset_mm, activation, w),
         }
     }
 }
@@ -719,15 +855,20 @@ pub struct Predicted {
     pub kind: Kind,
     pub samples: usize,
     pub stimuli: usize,
-    /// Eq. 2 of Perreault et al. on force above rest (%).
+    /// What the scores compare: `force_n` (force above rest), or on an isotonic lever
+    /// `shortening_mm` (the length from the set length).
+    pub compared: &'static str,
+    /// Eq. 2 of Perreault et al. on what is compared (%).
     pub percent_rms: f64,
-    /// RMSE over the recorded range of force above rest (%).
+    /// RMSE over the recorded range of what is compared (%).
     pub nrmsd: f64,
-    /// N.
+    /// In the unit of what is compared: N, or mm.
     pub rmse: f64,
+    /// The force's RMSE (N, above rest), whatever is compared.
+    pub rmse_force_n: f64,
     pub baseline_n: f64,
     /// Per sample: time (s), recorded length (mm), force above rest recorded and predicted
-    /// (N), activation.
+    /// (N), activation; on an isotonic lever also the predicted length (mm).
     #[serde(skip)]
     pub time_s: Vec<f64>,
     #[serde(skip)]
@@ -738,6 +879,8 @@ pub struct Predicted {
     pub predicted_n: Vec<f64>,
     #[serde(skip)]
     pub activation: Vec<f64>,
+    #[serde(skip)]
+    pub predicted_length_mm: Option<Vec<f64>>,
 }
 
 /// The object `predict --json` prints and writes as `predictions.json`.
@@ -754,33 +897,64 @@ pub fn read_all(paths: &[PathBuf], map: &ColumnMap) -> Result<Vec<MuscleRecordin
     paths.iter().map(|p| read(p, map)).collect()
 }
 
-/// Drive the muscle with the recording's own length and stimulus, and score the force.
+/// Drive the muscle with the recording's own length and stimulus, and score the force; on an
+/// isotonic lever, drive it with the stimulus against the lever and score its shortening
+/// from the set length.
 pub fn predict(m: &Muscle, r: &MuscleRecording) -> Result<Predicted> {
     let w = r.window(m.integrator);
-    let pred = m
-        .model
-        .simulate(m.length_offset_mm, &m.activation, &w)
-        .map_err(|e| Error::input(&r.path, format!("prediction: {e}")))?;
+    let failed = |e: String| Error::input(&r.path, format!("prediction: {e}"));
+    let (pred, predicted_length_mm, compared) = match r.lever {
+        None => (
+            m.model
+                .simulate(m.length_offset_mm, &m.activation, &w)
+                .map_err(failed)?,
+            None,
+            "force_n",
+        ),
+        Some(_) => {
+            let (l, mut f) = m
+                .model
+                .lever(m.length_offset_mm, &m.activation, &w)
+                .map_err(failed)?;
+            // the force above the model's own rest, as the recording's is shown
+            let n = r.rest_samples.clamp(1, f.len());
+            let f0 = f[..n].iter().sum::<f64>() / n as f64;
+            f.iter_mut().for_each(|v| *v -= f0);
+            (f, Some(l), "shortening_mm")
+        }
+    };
     let t0 = r.time_s[0];
     let rel: Vec<f64> = r.stimuli_s.iter().map(|t| t - t0).collect();
     let act = m.activation.signal(&rel)?;
     let activation = r.time_s.iter().map(|t| act.value(t - t0)).collect();
-    let s = metrics::score(&w.forces_n, &pred)
-        .map_err(|e| Error::input(&r.path, format!("score: {e}")))?;
+    let bad_score = |e: String| Error::input(&r.path, format!("score: {e}"));
+    let force = metrics::score(&w.forces_n, &pred).map_err(|e| bad_score(e.to_string()))?;
+    let s = match (&predicted_length_mm, r.lever) {
+        (Some(l), Some(lever)) => {
+            let from_set =
+                |v: &[f64]| -> Vec<f64> { v.iter().map(|x| x - lever.set_length_mm).collect() };
+            metrics::score(&from_set(&r.length_mm), &from_set(l))
+                .map_err(|e| bad_score(e.to_string()))?
+        }
+        _ => force,
+    };
     Ok(Predicted {
         file: r.path.display().to_string(),
         kind: r.kind,
         samples: r.time_s.len(),
         stimuli: r.stimuli_s.len(),
+        compared,
         percent_rms: s.percent_rms,
         nrmsd: s.nrmsd_percent,
         rmse: s.rmse,
+        rmse_force_n: force.rmse,
         baseline_n: r.baseline_n,
         time_s: r.time_s.clone(),
         length_mm: r.length_mm.clone(),
         measured_n: w.forces_n,
         predicted_n: pred,
         activation,
+        predicted_length_mm,
     })
 }
 
@@ -808,6 +982,70 @@ mod tests {
             .map(|x| (std::f64::consts::PI * x / 0.3).sin())
             .collect();
         assert_eq!(classify(&half, 5), Kind::Ramp);
+    }
+
+    #[test]
+    fn an_afterloaded_isotonic_contraction_is_told_from_ramps_and_loops() {
+        // 1 s at 1 kHz, stimulated from 0.1 to 0.5 s. On the lever: force rises to 4 N,
+        // the muscle shortens 3 mm at that force and is returned at it as it relaxes
+        // (0.2 to 0.8 s), then the force falls; noise 0.01 N and 1 µm
+        let n = 1000;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 1e-3).collect();
+        let noise = |k: usize, a: f64| a * ((k as f64 * 12.9898).sin() * 43758.5453).fract();
+        let hump = |x: f64, a: f64, b: f64| {
+            if x <= a || x >= b {
+                0.0
+            } else {
+                (std::f64::consts::PI * (x - a) / (b - a)).sin()
+            }
+        };
+        let lever_f: Vec<f64> = (0..n)
+            .map(|k| {
+                let x = t[k];
+                let f = if x < 0.1 {
+                    0.0
+                } else if x < 0.2 {
+                    4.0 * (x - 0.1) / 0.1
+                } else if x < 0.8 {
+                    4.0
+                } else {
+                    (4.0 * (1.0 - (x - 0.8) / 0.1)).max(0.0)
+                };
+                f + noise(k, 0.01)
+            })
+            .collect();
+        let lever_l: Vec<f64> = (0..n)
+            .map(|k| -3.0 * hump(t[k], 0.2, 0.8) + noise(k + 7, 0.001))
+            .collect();
+        let l = detect_isotonic(&lever_l, &lever_f, 100).expect("an isotonic contraction");
+        assert!(l.set_length_mm.abs() < 1e-3, "{l:?}");
+        assert!((l.threshold_n - 4.0).abs() < 0.01, "{l:?}");
+        // the weight is the ratio of the noises (10 N/mm here, to within the estimates')
+        assert!((3.0..30.0).contains(&l.weight_n_per_mm), "{l:?}");
+        // a length-controlled shortening ramp in a tetanus: the force falls as it shortens
+        let ramp_f: Vec<f64> = (0..n)
+            .map(|k| {
+                let x = t[k];
+                let rise = (4.0 * (x - 0.1) / 0.05).clamp(0.0, 4.0);
+                rise - 1.5 * hump(x, 0.2, 0.8) + noise(k, 0.01)
+            })
+            .collect();
+        assert_eq!(detect_isotonic(&lever_l, &ramp_f, 100), None);
+        // a stretch at the lever's force is not an afterloaded lever either: it only yields
+        // to shortening
+        let stretch: Vec<f64> = lever_l.iter().map(|x| -x).collect();
+        assert_eq!(detect_isotonic(&stretch, &lever_f, 100), None);
+        // an isotonic release from a tetanus (force above the clamp before the release):
+        // the lever's model, which yields on the way up, does not describe it
+        let release_f: Vec<f64> = lever_f
+            .iter()
+            .zip(&t)
+            .map(|(f, &x)| if (0.15..0.2).contains(&x) { 6.0 } else { *f })
+            .collect();
+        assert_eq!(detect_isotonic(&lever_l, &release_f, 100), None);
+        // a passive recording (no force) is none
+        let flat = vec![0.0; n];
+        assert_eq!(detect_isotonic(&lever_l, &flat, 100), None);
     }
 
     #[test]

@@ -239,9 +239,11 @@ impl IsotonicCfg {
                 d.smooth_length_mm[idx[0]]
             }
         });
+        // the plan's threshold is the lever's setting, an absolute force
         Ok(TraceBoundary::Isotonic {
             set_length_mm,
             threshold_n: self.threshold_n()?,
+            threshold_above_rest: false,
         })
     }
 

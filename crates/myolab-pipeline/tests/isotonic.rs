@@ -404,3 +404,138 @@ fn the_four_element_model_is_fitted_to_isotonic_recordings_too() {
         assert!(mm < 1.1 * length_noise, "{}: {mm} mm", t.name);
     }
 }
+
+#[test]
+fn characterize_recognises_isotonic_recordings_and_fits_them_against_their_lever() {
+    // the same recordings read as a lab's files: the tetani against 4 and 10 N are
+    // recognised as isotonic (set length and threshold read from each), characterized
+    // beside the isometric tetanus from the cat-soleus preset with nothing given, and the
+    // 7 N one, which the fit never saw, predicted against its lever
+    use myolab_io::csv_source::ColumnMap;
+    use myolab_pipeline::characterize::{characterize, Options};
+    use myolab_pipeline::muscle::{predict, read, Kind};
+    let dir = tempfile::tempdir().unwrap();
+    let files = recordings(dir.path());
+    let load = |name: &str| {
+        let f = files.iter().find(|f| f.0 == name).unwrap();
+        read(&f.1, &ColumnMap::default()).unwrap()
+    };
+    let recs = vec![load("isometric"), load("isotonic-4N"), load("isotonic-10N")];
+    let kinds: Vec<Kind> = recs.iter().map(|r| r.kind).collect();
+    assert_eq!(kinds, [Kind::Tetanus, Kind::Isotonic, Kind::Isotonic]);
+    for (r, load_n) in recs[1..].iter().zip([4.0, 10.0]) {
+        let lever = r.lever.unwrap();
+        eprintln!("{}: {lever:?}", r.path.display());
+        // the threshold as the force's median above rest over the movement: the load less
+        // the relaxed muscle's pull at rest (the capacity floor, 0.01·F_max = 0.2 N); the
+        // set length as the length's mean over the 100 rest samples
+        let (m, _, _) = truth();
+        let rest_n = m.params().force_capacity_floor * m.params().f_max_n;
+        assert!(
+            (lever.threshold_n - (load_n - rest_n)).abs() < 0.01,
+            "{lever:?}"
+        );
+        assert!(
+            lever.set_length_mm.abs() < 3.0 * LENGTH_NOISE_MM / 10.0,
+            "{lever:?}"
+        );
+        let ratio = lever.weight_n_per_mm / (FORCE_NOISE_N / LENGTH_NOISE_MM);
+        assert!((0.8..1.25).contains(&ratio), "{lever:?}");
+    }
+    let c = characterize(
+        &recs,
+        &Options {
+            slow_activation: false,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    for s in &c.stages {
+        eprintln!("stage {} {:?}: {}", s.name, s.parameters, s.rmse_n);
+    }
+    // every value the three determine, within 2 SE: F_max, v_max, the activation's four,
+    // and the preset's curvature and tendon strain, which the truth keeps
+    let (m, act, _) = truth();
+    let mut truths = vec![
+        ("f_max_n", 20.0),
+        ("v_max_lopt_per_s", 6.0),
+        ("fv_curvature", m.params().fv_curvature),
+        ("tendon_strain_at_fmax", m.params().tendon_strain_at_fmax),
+    ];
+    for n in act.names() {
+        truths.push((n, act.get(n).unwrap()));
+    }
+    assert_eq!(truths.len(), c.report.estimates.len());
+    for e in &c.report.estimates {
+        let truth = truths.iter().find(|t| t.0 == e.name).unwrap().1;
+        let z = (e.value - truth) / e.std_error;
+        eprintln!(
+            "{} {} ± {} (truth {truth}, z = {z:.2})",
+            e.name, e.value, e.std_error
+        );
+        assert!(z.abs() <= 2.0, "{}: z = {z}", e.name);
+    }
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    // each recording reproduced at its noise: the isotonic ones' shortening and force
+    for r in &c.recordings {
+        eprintln!("{}: {} N, {:?} mm", r.file, r.rmse_n, r.rmse_mm);
+        assert!(
+            r.rmse_n < 1.15 * FORCE_NOISE_N,
+            "{}: {} N",
+            r.file,
+            r.rmse_n
+        );
+        if r.kind == Kind::Isotonic {
+            assert_eq!(r.compared, "shortening_mm");
+            let mm = r.rmse_mm.unwrap();
+            assert!(mm < 1.1 * LENGTH_NOISE_MM, "{}: {mm} mm", r.file);
+        }
+    }
+    // the held-out 7 N tetanus, predicted against its lever from its own stimulus
+    let held_out = load("isotonic-7N");
+    assert_eq!(held_out.kind, Kind::Isotonic);
+    let p = predict(&c.muscle, &held_out).unwrap();
+    eprintln!(
+        "7 N: shortening RMSE {} mm ({} % RMS), force RMSE {} N",
+        p.rmse, p.percent_rms, p.rmse_force_n
+    );
+    assert_eq!(p.compared, "shortening_mm");
+    assert!(p.rmse < 1.1 * LENGTH_NOISE_MM, "{} mm", p.rmse);
+    assert!(p.rmse_force_n < 1.1 * FORCE_NOISE_N, "{} N", p.rmse_force_n);
+    assert_eq!(
+        p.predicted_length_mm.as_ref().map(Vec::len),
+        Some(p.samples)
+    );
+}
+
+/// The isotonic example of `examples/characterize/` (the README's tour): the muscle of the
+/// other examples (this file's truth) in a 100 Hz tetanus against 7 N on the servo lever.
+fn write_isotonic_example(dir: &Path) -> PathBuf {
+    let (m, act, offset) = truth();
+    let lever = Boundary::Isotonic(ServoLever::new(offset, 7.0).unwrap());
+    record(
+        dir,
+        "isotonic-7N",
+        &m,
+        &act,
+        offset,
+        &lever,
+        (FORCE_NOISE_N, LENGTH_NOISE_MM, 21),
+    )
+}
+
+#[test]
+fn the_shipped_isotonic_example_is_what_the_generator_writes() {
+    // to rewrite it: MYOLAB_WRITE_EXAMPLES=1 cargo test -p myolab-pipeline --test isotonic shipped
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/characterize");
+    if std::env::var_os("MYOLAB_WRITE_EXAMPLES").is_some() {
+        write_isotonic_example(&shipped);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let want = std::fs::read_to_string(write_isotonic_example(dir.path())).unwrap();
+    let got = std::fs::read_to_string(shipped.join("isotonic-7N.csv")).unwrap();
+    assert!(
+        want == got,
+        "examples/characterize/isotonic-7N.csv differs from the generator's"
+    );
+}
