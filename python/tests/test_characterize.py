@@ -11,7 +11,7 @@ from conftest import cli_json
 
 EX = "examples/characterize/"
 FIT_ON = [EX + "twitch.csv", EX + "tetanus.csv", EX + "loop-4.csv"]
-HELD_OUT = [EX + "loop-2.csv", EX + "loop-6.csv"]
+HELD_OUT = [EX + "loop-2.csv", EX + "loop-6.csv", EX + "isotonic-7N.csv"]
 
 
 def without_seconds(c):
@@ -39,9 +39,18 @@ def test_characterize_and_predict_equal_the_cli(tmp_path):
         trace = a.pop("trace")
         assert a == b
         rows = list(csv.DictReader((out / (a["file"].split("/")[-1])).open()))
-        for col in ("time_s", "measured_above_rest_N", "predicted_above_rest_N", "activation"):
+        cols = ["time_s", "measured_above_rest_N", "predicted_above_rest_N", "activation"]
+        if a["kind"] == "isotonic":
+            # predicted against its lever, scored on its shortening (mm), its length beside
+            assert a["compared"] == "shortening_mm"
+            cols.append("predicted_length_mm")
+            assert a["rmse"] < 0.01  # 1.7 times the length noise of 0.005 mm (docs)
+        else:
+            assert a["compared"] == "force_n"
+            assert a["rmse"] < 0.022  # the examples' noise is 0.02 N
+        assert set(trace) == set(cols) | {"length_mm"}
+        for col in cols:
             np.testing.assert_array_equal(trace[col], [float(r[col]) for r in rows])
-        assert a["rmse"] < 0.022  # the examples' noise is 0.02 N
 
 
 def test_a_single_twitch_is_refused_unless_accepted():
