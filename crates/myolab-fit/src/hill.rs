@@ -123,7 +123,9 @@ pub struct TraceWindow {
     /// as force minus the recording's mean over the same samples. For muscles whose passive
     /// force the model does not carry (a lever's preload); 0 compares absolute forces.
     /// The recording's mean is an estimate: its error (noise / √n) is carried into the
-    /// standard errors ([`Residuals::estimated_offsets`]).
+    /// standard errors ([`Residuals::estimated_offsets`]). Under an isotonic lever nothing
+    /// is subtracted: `n` says how many first samples the set length is the mean of, whose
+    /// error moves every length residual alike and is carried the same way.
     pub rest_samples: usize,
     /// Length control (the force compared) or an isotonic lever (the length compared).
     pub boundary: TraceBoundary,

@@ -213,6 +213,18 @@ pub struct IsotonicCfg {
     pub set_length_mm: Option<f64>,
 }
 
+/// The first samples of `idx` (increasing), those before the first stimulus among them:
+/// where the lever holds the muscle at its set length.
+fn held<'a>(d: &TrialData, idx: &'a [usize]) -> &'a [usize] {
+    let start = d.time_s[idx[0]];
+    let first = d.stimuli_s.iter().copied().find(|&t| t >= start);
+    let n = idx
+        .iter()
+        .take_while(|&&k| first.is_some_and(|t| d.time_s[k] < t))
+        .count();
+    &idx[..n]
+}
+
 impl IsotonicCfg {
     /// The lever over the samples `idx` of trial `d`: its threshold and its set length,
     /// `set_length_mm` when given, else the mean raw length of those samples before the
@@ -226,15 +238,9 @@ impl IsotonicCfg {
         idx: &[usize],
     ) -> std::result::Result<TraceBoundary, String> {
         let set_length_mm = self.set_length_mm.unwrap_or_else(|| {
-            let start = d.time_s[idx[0]];
-            let first = d.stimuli_s.iter().copied().find(|&t| t >= start);
-            let rest: Vec<f64> = idx
-                .iter()
-                .filter(|&&k| first.is_some_and(|t| d.time_s[k] < t))
-                .map(|&k| d.length_mm[k])
-                .collect();
+            let rest = held(d, idx);
             if rest.len() >= 2 {
-                rest.iter().sum::<f64>() / rest.len() as f64
+                rest.iter().map(|&k| d.length_mm[k]).sum::<f64>() / rest.len() as f64
             } else {
                 d.smooth_length_mm[idx[0]]
             }
@@ -245,6 +251,16 @@ impl IsotonicCfg {
             threshold_n: self.threshold_n()?,
             threshold_above_rest: false,
         })
+    }
+
+    /// How many of the window's first samples its set length is the mean of (0 when the set
+    /// length is given, or taken from one smoothed sample): the fit carries that mean's
+    /// error into its standard errors ([`TraceWindow::rest_samples`]).
+    pub fn set_length_samples(&self, d: &TrialData, idx: &[usize]) -> usize {
+        match (self.set_length_mm, held(d, idx).len()) {
+            (None, n) if n >= 2 => n,
+            _ => 0,
+        }
     }
 
     /// The threshold (N): finite and positive, given once.
@@ -847,6 +863,12 @@ impl Plan {
                     .boundary(d, &idx)
                     .map_err(|m| ConfigError::new(&table, "isotonic", m))?,
             };
+            // absolute forces under length control; under a lever, the samples its set
+            // length is the mean of
+            let rest_samples = w
+                .isotonic
+                .as_ref()
+                .map_or(0, |iso| iso.set_length_samples(d, &idx));
             let name = match boundary {
                 TraceBoundary::Length => format!("{} {}-{} s", w.trial, w.start_s, w.end_s),
                 // its residuals are lengths: the name says so wherever the RMSE is shown
@@ -925,7 +947,7 @@ impl Plan {
                     integrator: TraceIntegrator::Rk4 {
                         step_s: self.recordings.step_s,
                     },
-                    rest_samples: 0,
+                    rest_samples,
                     boundary,
                 }),
             }
