@@ -1120,6 +1120,15 @@ impl Session<'_> {
     fn tetanus(&self, seed: u64) -> MuscleRecording {
         self.record("tetanus", &|_| 0.0, &train(0.02, 300.0, 45), seed)
     }
+    /// What both fast-muscle tests characterize from: a twitch, a tetanus and a work loop of
+    /// ±`amplitude_mm` with 4-pulse bursts, seeded `seed`, `seed + 1` and `seed + 2`.
+    fn twitch_tetanus_loop(&self, amplitude_mm: f64, seed: u64) -> Vec<MuscleRecording> {
+        vec![
+            self.twitch(seed),
+            self.tetanus(seed + 1),
+            self.work_loop(amplitude_mm, 4, seed + 2),
+        ]
+    }
     /// A 10 Hz work loop of ±`amplitude_mm` with a 300 Hz burst of `pulses` starting at each
     /// length maximum (0.025, 0.125 and 0.225 s), so that shortening follows.
     fn work_loop(&self, amplitude_mm: f64, pulses: usize, seed: u64) -> MuscleRecording {
@@ -1157,11 +1166,7 @@ fn a_small_fast_muscle_unlike_the_preset_is_characterized_and_predicts_held_out_
         noise_n: noise,
     };
     // shortening at up to 31 mm/s (0.3 v_max) after each length maximum
-    let fit_on = vec![
-        lab.twitch(101),
-        lab.tetanus(102),
-        lab.work_loop(0.5, 4, 103),
-    ];
+    let fit_on = lab.twitch_tetanus_loop(0.5, 101);
     let c = characterize(
         &fit_on,
         &Options {
@@ -1389,11 +1394,7 @@ fn a_rat_muscle_is_characterized_from_its_own_preset_without_given_lengths() {
         noise_n: noise,
     };
     // shortening at up to 63 mm/s (0.3 v_max) after each length maximum
-    let fit_on = vec![
-        lab.twitch(201),
-        lab.tetanus(202),
-        lab.work_loop(1.0, 4, 203),
-    ];
+    let fit_on = lab.twitch_tetanus_loop(1.0, 201);
     let c = characterize(
         &fit_on,
         &Options {
