@@ -12,13 +12,16 @@
 //!   (OpenSim 4.6's Thelen, Millard and De Groote muscles; MuJoCo's muscle functions);
 //! - [`huxley`]: the cross-bridge muscle that is the Perreault study's virtual truth;
 //! - [`history`]: Hill models with an element that remembers (force enhancement after
-//!   stretch: the titin element of [`history::titin`]).
+//!   stretch: the titin element of [`history::titin`]);
+//! - [`van_soest_hatze`]: van Soest & Bobbert's Hill model with Hatze's calcium dynamics, the
+//!   model of Reuvers & Kistemaker's rat gastrocnemius (a lab's own model, as a peer).
 
 pub mod history;
 pub mod huxley;
 pub mod mujoco;
 pub mod opensim;
 pub mod seed;
+pub mod van_soest_hatze;
 
 pub use seed::{four_element, presets, two_element};
 
