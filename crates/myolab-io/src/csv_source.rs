@@ -247,15 +247,22 @@ impl<R: BufRead> CsvSource<R> {
             selected.push(Selected { index: i, factor });
             Ok(())
         };
-        if map.columns.keys().any(|k| k != "time") {
-            for (role, col) in &map.columns {
-                if role == "time" {
-                    continue;
-                }
-                let r = Role::parse(role).expect("checked above");
-                add(find(col)?, r, Some(role), &mut channels, &mut selected)?;
+        // columns the map names take their roles; every other column is mapped as without a
+        // map, except to a role the map names (so `--column force="fGM [N]"` picks one of two
+        // force channels and leaves time, length and stimulus to their headers)
+        let mut named_roles = Vec::new();
+        let mut named_columns = vec![time_index];
+        for (role, col) in &map.columns {
+            if role == "time" {
+                continue;
             }
-        } else {
+            let r = Role::parse(role).expect("checked above");
+            let i = find(col)?;
+            add(i, r, Some(role), &mut channels, &mut selected)?;
+            named_roles.push(r);
+            named_columns.push(i);
+        }
+        {
             let trials: std::collections::BTreeSet<String> = names
                 .iter()
                 .enumerate()
@@ -273,21 +280,47 @@ impl<R: BufRead> CsvSource<R> {
                     });
                 }
             }
+            // the trial to fill in from: the map's, else the one trial its named columns
+            // belong to (`force = "F49 (N)"` in a multi-trial file brings `L49 (mm)`)
+            let named_trials: std::collections::BTreeSet<String> = named_columns[1..]
+                .iter()
+                .filter_map(|&i| trial_of(&split_name_unit(&names[i]).0))
+                .collect();
+            let trial = map.trial.clone().or_else(|| {
+                (named_trials.len() == 1)
+                    .then(|| named_trials.iter().next().cloned())
+                    .flatten()
+            });
             for (i, name) in names.iter().enumerate() {
-                if i == time_index {
+                if named_columns.contains(&i) {
                     continue;
                 }
                 let base = split_name_unit(name).0;
-                if let Some(t) = &map.trial {
+                if let Some(t) = &trial {
                     if trial_of(&base).as_deref() != Some(t) {
                         continue;
                     }
                 }
                 let role = role_from_name(&base).unwrap_or(Role::Other);
+                if !named_roles.is_empty() {
+                    // beside named columns, only the roles the map leaves open are filled in
+                    // (by name, or by unit for a column of no known role)
+                    let by_unit = match (
+                        role,
+                        split_name_unit(name).1.as_deref().and_then(parse_unit),
+                    ) {
+                        (Role::Other, Some(u)) if u.quantity == Quantity::Length => Role::Length,
+                        (Role::Other, Some(u)) if u.quantity == Quantity::Force => Role::Force,
+                        (r, _) => r,
+                    };
+                    if by_unit == Role::Other || named_roles.contains(&by_unit) {
+                        continue;
+                    }
+                }
                 let key = role.as_str();
                 add(i, role, Some(key), &mut channels, &mut selected)?;
             }
-            if trials.len() > 1 && map.trial.is_none() {
+            if trials.len() > 1 && map.trial.is_none() && named_roles.is_empty() {
                 warnings_for_add.borrow_mut().push(format!(
                     "{} trials in one file ({}); select one with --trial",
                     trials.len(),

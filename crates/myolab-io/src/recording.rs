@@ -326,7 +326,8 @@ impl TimeCheck {
     }
 }
 
-/// Rising edges of a 0/1 pulse channel: the sample times where it crosses 0.5 upwards.
+/// Rising edges of a 0/1 pulse channel: the sample times where it crosses 0.5 upwards
+/// (the streaming rule of `inspect`, which cannot see a channel's range before its end).
 #[derive(Debug, Default, Clone)]
 pub struct EdgeDetector {
     previous: Option<f64>,
@@ -341,6 +342,46 @@ impl EdgeDetector {
     }
 }
 
+/// The threshold a recorded stimulus channel's pulses are read at: half-way between its
+/// lowest and highest sample, as Reuvers & Kistemaker's `get_stim` reads a stimulator's
+/// output in volts (about 8 V pulses), and never below 0.5 (so a 0/1 channel is read at
+/// 0.5, and a channel of noise without pulses has none).
+pub fn pulse_threshold(values: &[f64]) -> f64 {
+    let (lo, hi) = values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    if lo.is_finite() && hi.is_finite() {
+        (0.5 * (lo + hi)).max(0.5)
+    } else {
+        0.5
+    }
+}
+
+/// The pulses of a recorded stimulus channel: for each rising crossing of
+/// [`pulse_threshold`] (the first sample above it, after one not above it) the time of the
+/// next sample not above it, its end (`None` for a pulse still high at the last sample). A
+/// pulse already high at the first sample has no start in the record and is not counted.
+pub fn pulses(time_s: &[f64], values: &[f64]) -> Vec<(f64, Option<f64>)> {
+    let th = pulse_threshold(values);
+    let mut out: Vec<(f64, Option<f64>)> = Vec::new();
+    let mut high = values.first().is_some_and(|&v| v > th);
+    let mut open = false;
+    for (&t, &v) in time_s.iter().zip(values).skip(1) {
+        let now = v > th;
+        if now && !high {
+            out.push((t, None));
+            open = true;
+        } else if !now && high && open {
+            out.last_mut().expect("an open pulse").1 = Some(t);
+            open = false;
+        }
+        high = now;
+    }
+    out
+}
+
 /// A recording held in memory.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Recording {
@@ -349,6 +390,11 @@ pub struct Recording {
     /// One vector per channel of `header.channels`.
     pub data: Vec<Vec<f64>>,
     pub stimulus_times_s: Vec<f64>,
+    /// The end of each stimulus pulse (s), one per entry of `stimulus_times_s`, where the
+    /// file records it (a stimulus channel: the first sample below the threshold after the
+    /// pulse, [`pulses`]); empty where it does not (a protocol's stimuli), or where a pulse
+    /// is still high at the last sample.
+    pub stimulus_ends_s: Vec<f64>,
 }
 
 impl Recording {
@@ -363,21 +409,25 @@ impl Recording {
             .filter(|c| c.1.role == Role::Stimulus)
             .map(|c| c.0)
             .collect();
-        let mut edges = vec![EdgeDetector::default(); stim.len()];
         let mut time_s = Vec::new();
         let mut data = vec![Vec::new(); n];
-        let mut stimulus_times_s = Vec::new();
         let mut row = Vec::with_capacity(n + 1);
         while source.next_row(&mut row)? {
             time_s.push(row[0]);
             for (j, v) in row[1..].iter().enumerate() {
                 data[j].push(*v);
             }
-            for (e, &j) in edges.iter_mut().zip(&stim) {
-                if e.push(row[1 + j]) {
-                    stimulus_times_s.push(row[0]);
-                }
-            }
+        }
+        // pulses of every stimulus channel, in time order
+        let mut all: Vec<(f64, Option<f64>)> = stim
+            .iter()
+            .flat_map(|&j| pulses(&time_s, &data[j]))
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut stimulus_times_s: Vec<f64> = all.iter().map(|p| p.0).collect();
+        let mut stimulus_ends_s: Vec<f64> = all.iter().map_while(|p| p.1).collect();
+        if stimulus_ends_s.len() != stimulus_times_s.len() {
+            stimulus_ends_s.clear();
         }
         let extra = source.final_warnings();
         let mut header = source.header().clone();
@@ -391,6 +441,7 @@ impl Recording {
                 }
             })?;
             stimulus_times_s = p.times_s;
+            stimulus_ends_s.clear();
             header.warnings.extend(p.warnings);
         }
         Ok(Self {
@@ -398,6 +449,7 @@ impl Recording {
             time_s,
             data,
             stimulus_times_s,
+            stimulus_ends_s,
         })
     }
 

@@ -47,7 +47,9 @@ pub fn parse_unit(symbol: &str) -> Option<Unit> {
         "uN" | "µN" | "μN" => u(Force, "mN", 1e-3),
         "mm/s" | "mm_per_s" => u(Velocity, "mm/s", 1.0),
         "m/s" => u(Velocity, "mm/s", 1e3),
-        "TTL" | "1" | "-" => u(Dimensionless, "1", 1.0),
+        // an empty unit (`STIM [ ]`, as Aurora's and LabVIEW's exports write a channel
+        // without one) is a unit-less channel
+        "TTL" | "1" | "-" | "" => u(Dimensionless, "1", 1.0),
         "V" => u(Voltage, "V", 1.0),
         "mV" => u(Voltage, "V", 1e-3),
         _ => None,
@@ -113,5 +115,14 @@ mod tests {
         assert_eq!(parse_unit("uN").unwrap().canonical, "mN");
         assert!(parse_unit("furlong").is_none());
         assert!(parse_unit("MN").is_none());
+        let empty = parse_unit(" ").unwrap();
+        assert_eq!(
+            (empty.quantity, empty.factor),
+            (Quantity::Dimensionless, 1.0)
+        );
+        assert_eq!(
+            split_name_unit("STIM [ ]"),
+            ("STIM".into(), Some("".into()))
+        );
     }
 }

@@ -70,8 +70,10 @@ fn a_trial_or_a_column_map_selects_channels() {
     let mut map = ColumnMap::default();
     map.columns.insert("time".into(), "Time (s)".into());
     map.columns.insert("force".into(), "F49 (N)".into());
+    // a named column's trial selects the columns filled in beside it
     let r = read_recording(&herzog(), &map).unwrap();
-    assert_eq!(r.header.channels.len(), 1);
+    let names: Vec<&str> = r.header.channels.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["F49 (N)", "L49 (mm)"]);
     assert_eq!(r.data[0][0], 0.545);
     let bad = ColumnMap {
         trial: Some("99".into()),
@@ -487,4 +489,79 @@ fn a_mapped_column_that_is_absent_is_named() {
         .unwrap_err()
         .to_string()
         .contains("unknown role `torque`"));
+}
+
+/// A lab's export as written (Reuvers et al.'s rat files): SI units, an empty unit on the
+/// stimulator's output in volts, and a second force channel of another muscle.
+fn rat_like(dir: &std::path::Path) -> std::path::PathBuf {
+    let mut s = String::from("Time [s],Lmtc [m],STIM [ ],fGM [N],fGL [N]\n");
+    for k in 0..40 {
+        let t = k as f64 * 5e-4;
+        // 7.95 V pulses of 3 samples every 10 samples from sample 10 on
+        let v = if k >= 10 && (k - 10) % 10 < 3 {
+            7.95
+        } else {
+            0.0003
+        };
+        s.push_str(&format!(
+            "{t},{},{v},{},0.07\n",
+            0.0455 + 1e-6 * k as f64,
+            0.1 + 0.01 * k as f64
+        ));
+    }
+    let p = dir.join("ISOM01.csv");
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+#[test]
+fn a_lab_export_opens_as_written_and_one_named_role_leaves_the_rest_to_the_headers() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = rat_like(dir.path());
+    let r = read_recording(&p, &ColumnMap::default()).unwrap();
+    let roles: Vec<(Role, &str)> = r
+        .header
+        .channels
+        .iter()
+        .map(|c| (c.role, c.unit.as_str()))
+        .collect();
+    assert_eq!(
+        roles,
+        [
+            (Role::Length, "mm"),
+            (Role::Stimulus, "1"),
+            (Role::Force, "N"),
+            (Role::Force, "N")
+        ]
+    );
+    assert!((r.channel(Role::Length).unwrap().1[0] - 45.5).abs() < 1e-9);
+    // pulses read at half the stimulator's range, with their ends
+    assert_eq!(r.stimulus_times_s.len(), 3);
+    assert!((r.stimulus_times_s[0] - 10.0 * 5e-4).abs() < 1e-12);
+    assert!((r.stimulus_ends_s[0] - 13.0 * 5e-4).abs() < 1e-12);
+    let mut map = ColumnMap::default();
+    map.columns.insert("force".into(), "fGM [N]".into());
+    let r = read_recording(&p, &map).unwrap();
+    let names: Vec<&str> = r.header.channels.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["fGM [N]", "Lmtc [m]", "STIM [ ]"]);
+    assert_eq!(r.stimulus_times_s.len(), 3);
+}
+
+#[test]
+fn a_noise_only_stimulus_channel_has_no_pulses() {
+    use myolab_io::recording::{pulse_threshold, pulses};
+    let t: Vec<f64> = (0..100).map(|k| k as f64 * 1e-3).collect();
+    let noise: Vec<f64> = (0..100)
+        .map(|k| 3e-4 * ((k * 7919) % 13) as f64 / 13.0)
+        .collect();
+    assert_eq!(pulse_threshold(&noise), 0.5);
+    assert!(pulses(&t, &noise).is_empty());
+    let ttl: Vec<f64> = (0..100).map(|k| f64::from(k % 20 == 5)).collect();
+    let p = pulses(&t, &ttl);
+    assert_eq!(p.len(), 5);
+    assert_eq!(p[0], (t[5], Some(t[6])));
+    // a pulse still high at the end has no end
+    let mut open = vec![0.0; 10];
+    open[9] = 1.0;
+    assert_eq!(pulses(&t[..10], &open), [(t[9], None)]);
 }
