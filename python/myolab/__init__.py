@@ -412,25 +412,29 @@ def predict(
     units: Optional[Mapping[str, str]] = None,
     gear_ratio: Optional[float] = None,
     invert_position: bool = False,
+    fmax_n: Optional[float] = None,
 ) -> Dict[str, Any]:
-    """Predict recordings with a characterized muscle (a file written by
-    ``myolab characterize`` or :func:`characterize`'s ``toml``), each driven by its own length
-    and stimulus, as ``myolab predict``.
+    """Predict recordings with a muscle file (one written by ``myolab characterize`` or
+    :func:`characterize`'s ``toml``, or a lab's ``van_soest_hatze`` model), each driven by
+    its own length and stimulus, as ``myolab predict``.
 
     Returns the dict ``predict --json`` prints (``recordings``: ``file``, ``kind``,
-    ``percent_rms``, ``nrmsd``, ``rmse``, …) with, per recording, ``trace``: ``time_s``,
-    ``length_mm``, ``measured_above_rest_N``, ``predicted_above_rest_N`` and ``activation``
-    arrays, and ``predicted_length_mm`` for an isotonic recording (the columns of ``predict
-    --out``'s CSV; ``compared`` says what the scores compare)."""
+    ``percent_rms``, ``nrmsd``, ``rmse``, ``rmse_percent_fmax`` and ``window_s``, …) with, per
+    recording, ``trace``: ``time_s``, ``length_mm``, ``measured_above_rest_N``,
+    ``predicted_above_rest_N``, ``activation``, ``measured_force_N`` and
+    ``predicted_force_N`` arrays, and ``predicted_length_mm`` for an isotonic recording (the
+    columns of ``predict --out``'s CSV; ``compared`` says what the scores compare).
+    ``fmax_n`` (N) is the scale of ``rmse_percent_fmax`` (default: the muscle's F_max)."""
     out, traces, warnings = _myolab.predict(
         os.fspath(muscle),
         _paths(recordings),
         _options(None, columns, units, gear_ratio, invert_position),
+        fmax_n,
     )
     _warn(warnings)
     result = json.loads(out)
     names = ("time_s", "length_mm", "measured_above_rest_N", "predicted_above_rest_N", "activation",
-             "predicted_length_mm")
+             "measured_force_N", "predicted_force_N", "predicted_length_mm")
     for rec, arrays in zip(result["recordings"], traces):
         rec["trace"] = dict(zip(names, arrays))
     return result

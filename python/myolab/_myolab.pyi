@@ -85,10 +85,10 @@ def characterize(
     """(`characterize --json` as JSON text, the muscle file's text, warnings)."""
 
 def predict(
-    muscle: str, recordings: List[str], options_json: str
+    muscle: str, recordings: List[str], options_json: str, fmax_n: Optional[float] = None
 ) -> Tuple[str, List[List[npt.NDArray[np.float64]]], List[str]]:
     """(`predict --json` as JSON text, per recording the arrays time, length, measured and
-    predicted force above rest, activation; warnings)."""
+    predicted force above rest, activation, measured and predicted absolute force; warnings)."""
 
 def analyze_isometric(
     inputs: List[str],

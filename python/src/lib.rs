@@ -554,19 +554,27 @@ fn characterize(
 type PredictOut<'py> = (String, Vec<Vec<Bound<'py, PyArray1<f64>>>>, Vec<String>);
 
 /// `predict`: returns (the object `predict --json` prints, per recording the arrays time (s),
-/// length (mm), measured and predicted force above rest (N), activation; warnings).
+/// length (mm), measured and predicted force above rest (N), activation, measured and
+/// predicted absolute force (N); warnings). `fmax_n`: the scale of `rmse_percent_fmax`.
 #[pyfunction]
+#[pyo3(signature = (muscle, recordings, options_json, fmax_n=None))]
 fn predict<'py>(
     py: Python<'py>,
     muscle: PathBuf,
     recordings: Vec<PathBuf>,
     options_json: &str,
+    fmax_n: Option<f64>,
 ) -> PyResult<PredictOut<'py>> {
     use myolab_pipeline::muscle;
     let map = column_map(options_json)?;
+    if let Some(f) = fmax_n {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(input_error(format!("fmax_n = {f}: must be a finite force > 0 (N)")));
+        }
+    }
     let (results, warnings) = py
         .allow_threads(|| -> myolab_pipeline::Result<_> {
-            let m = muscle::load_muscle(&muscle)?;
+            let m = muscle::AnyMuscle::load(&muscle)?;
             let recs = muscle::read_all(&recordings, &map)?;
             let mut warnings = Vec::new();
             let mut results = Vec::new();
@@ -574,7 +582,7 @@ fn predict<'py>(
                 for w in &r.warnings {
                     warnings.push(format!("{}: {w}", r.path.display()));
                 }
-                results.push(muscle::predict(&m, r)?);
+                results.push(muscle::predict_any(&m, r, fmax_n)?);
             }
             Ok((results, warnings))
         })
@@ -588,6 +596,8 @@ fn predict<'py>(
                 p.measured_n.clone(),
                 p.predicted_n.clone(),
                 p.activation.clone(),
+                p.measured_force_n.clone(),
+                p.predicted_force_n.clone(),
             ];
             // an isotonic recording's predicted length, as predict --out's CSV has it
             columns.extend(p.predicted_length_mm.clone());

@@ -39,7 +39,8 @@ def test_characterize_and_predict_equal_the_cli(tmp_path):
         trace = a.pop("trace")
         assert a == b
         rows = list(csv.DictReader((out / (a["file"].split("/")[-1])).open()))
-        cols = ["time_s", "measured_above_rest_N", "predicted_above_rest_N", "activation"]
+        cols = ["time_s", "measured_above_rest_N", "predicted_above_rest_N", "activation",
+                "measured_force_N", "predicted_force_N"]
         if a["kind"] == "isotonic":
             # predicted against its lever, scored on its shortening (mm), its length beside
             assert a["compared"] == "shortening_mm"

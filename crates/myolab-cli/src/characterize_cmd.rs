@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use myolab_io::atomic::write_string_atomic;
 use myolab_io::output::{Outputs, StagedDir};
 use myolab_pipeline::characterize::{characterize, Characterization, Dynamics, ModelKind, Options};
-use myolab_pipeline::muscle::{self, load_muscle, MuscleRecording, Predicted};
+use myolab_pipeline::muscle::{self, MuscleRecording, Predicted};
 use myolab_pipeline::validate::file_stem;
 use myolab_report::Figure;
 use std::fmt::Write as _;
@@ -115,6 +115,7 @@ pub fn characterize_cmd(
                         ),
                         &p,
                         r,
+                        c.muscle.model.label(),
                     )
                     .to_svg(),
                 )?;
@@ -196,13 +197,13 @@ fn print_characterization(c: &Characterization, json: bool) {
     }
 }
 
-fn figure(title: &str, p: &Predicted, r: &MuscleRecording) -> Figure {
+fn figure(title: &str, p: &Predicted, r: &MuscleRecording, model: &str) -> Figure {
     crate::plot::Prediction {
         title,
         time_s: &p.time_s,
         force_axis: "force above rest (N)",
         measured: &p.measured_n,
-        model: "characterized model",
+        model,
         predicted: &p.predicted_n,
         length_axis: "length (mm)",
         length_mm: &p.length_mm,
@@ -219,11 +220,17 @@ pub fn predict_cmd(
     recordings: &[PathBuf],
     out: Option<&Path>,
     sel: &Columns,
+    fmax_n: Option<f64>,
     plot: bool,
     json: bool,
 ) -> Result<()> {
     if recordings.is_empty() {
         bail!("give at least one recording");
+    }
+    if let Some(f) = fmax_n {
+        if !(f.is_finite() && f > 0.0) {
+            bail!("--fmax-n {f}: must be a finite force > 0 (N)");
+        }
     }
     if plot && out.is_none() {
         bail!("--plot writes its figures into --out DIR: give --out");
@@ -233,7 +240,7 @@ pub fn predict_cmd(
         .reads_all("recording", &muscle::input_files(recordings))
         .maybe_dir("--out", out)
         .check()?;
-    let m = load_muscle(muscle_file)?;
+    let m = muscle::AnyMuscle::load(muscle_file)?;
     let recs = muscle::read_all(recordings, &sel.map()?)?;
     for r in &recs {
         for w in &r.warnings {
@@ -242,14 +249,14 @@ pub fn predict_cmd(
     }
     let mut results = Vec::new();
     for r in &recs {
-        results.push(muscle::predict(&m, r)?);
+        results.push(muscle::predict_any(&m, r, fmax_n)?);
     }
     if let Some(dir) = out {
         let staged = StagedDir::begin(dir, "predict")?;
         for ((p, r), stem) in results.iter().zip(&recs).zip(stems(recordings)) {
             // an isotonic recording's predicted length beside its recorded one
             let mut s = String::from(
-                "time_s,length_mm,measured_above_rest_N,predicted_above_rest_N,activation",
+                "time_s,length_mm,measured_above_rest_N,predicted_above_rest_N,activation,measured_force_N,predicted_force_N",
             );
             s.push_str(match p.predicted_length_mm {
                 Some(_) => ",predicted_length_mm\n",
@@ -258,8 +265,14 @@ pub fn predict_cmd(
             for k in 0..p.time_s.len() {
                 write!(
                     s,
-                    "{},{},{},{},{}",
-                    p.time_s[k], p.length_mm[k], p.measured_n[k], p.predicted_n[k], p.activation[k]
+                    "{},{},{},{},{},{},{}",
+                    p.time_s[k],
+                    p.length_mm[k],
+                    p.measured_n[k],
+                    p.predicted_n[k],
+                    p.activation[k],
+                    p.measured_force_n[k],
+                    p.predicted_force_n[k]
                 )
                 .expect("string write");
                 match &p.predicted_length_mm {
@@ -286,7 +299,7 @@ pub fn predict_cmd(
                 };
                 write_string_atomic(
                     &staged.path().join(format!("{stem}.svg")),
-                    &figure(&title, p, r).to_svg(),
+                    &figure(&title, p, r, m.label()).to_svg(),
                 )?;
             }
         }
@@ -307,8 +320,14 @@ pub fn predict_cmd(
                 "shortening_mm" => ("shortening: ", "mm"),
                 _ => ("", "N"),
             };
+            let lab = p.lab.map_or(String::new(), |l| {
+                format!(
+                    "; force {:.2} % of F_max ({:.2} N) over {:.3}-{:.3} s",
+                    l.rmse_percent_fmax, l.fmax_n, l.window_s[0], l.window_s[1]
+                )
+            });
             println!(
-                "{} ({}, {} stimuli): {what}{:.2} % RMS, NRMSD {:.2} %, RMSE {:.4} {unit}",
+                "{} ({}, {} stimuli): {what}{:.2} % RMS, NRMSD {:.2} %, RMSE {:.4} {unit}{lab}",
                 p.file,
                 p.kind.as_str(),
                 p.stimuli,

@@ -165,7 +165,8 @@ enum Command {
     /// Predict recordings with a characterized muscle, driven by each recording's own length
     /// and stimulus, and score the force (percent RMS, NRMSD, RMSE).
     Predict {
-        /// Muscle file written by `myolab characterize`.
+        /// Muscle file: written by `myolab characterize`, or a lab's model (`[model] kind =
+        /// "van_soest_hatze"` with its `[model.parameters]`).
         muscle: PathBuf,
         #[arg(required = true)]
         recordings: Vec<PathBuf>,
@@ -174,6 +175,10 @@ enum Command {
         out: Option<PathBuf>,
         #[command(flatten)]
         select: recordings_cmd::Columns,
+        /// The force (N) that `rmse_percent_fmax` is a percentage of, so that models are
+        /// compared on one scale (default: the muscle's own maximal isometric force).
+        #[arg(long, value_name = "F", allow_negative_numbers = true)]
+        fmax_n: Option<f64>,
         /// Write a figure per recording into --out.
         #[arg(long)]
         plot: bool,
@@ -387,11 +392,18 @@ fn dispatch(cli: Cli) -> Result<()> {
             recordings,
             out,
             select,
+            fmax_n,
             plot,
             json,
-        } => {
-            characterize_cmd::predict_cmd(&muscle, &recordings, out.as_deref(), &select, plot, json)
-        }
+        } => characterize_cmd::predict_cmd(
+            &muscle,
+            &recordings,
+            out.as_deref(),
+            &select,
+            fmax_n,
+            plot,
+            json,
+        ),
         Command::Compare { plans, out, json } => {
             compare_cmd::compare_cmd(&plans, out.as_deref(), json)
         }

@@ -164,11 +164,11 @@ fn characterize_then_predict_held_out_loops_from_their_own_stimulus() {
     assert!(force < 0.03, "{force} N");
     let csv = std::fs::read_to_string(out.join("isotonic-7N.csv")).unwrap();
     assert!(
-        csv.starts_with("time_s,length_mm,measured_above_rest_N,predicted_above_rest_N,activation,predicted_length_mm\n"),
+        csv.starts_with("time_s,length_mm,measured_above_rest_N,predicted_above_rest_N,activation,measured_force_N,predicted_force_N,predicted_length_mm\n"),
         "{}",
         &csv[..120]
     );
-    assert_eq!(csv.lines().nth(1).unwrap().split(',').count(), 6);
+    assert_eq!(csv.lines().nth(1).unwrap().split(',').count(), 8);
     let svg = std::fs::read_to_string(out.join("isotonic-7N.svg")).unwrap();
     assert!(svg.contains("against its lever"));
 }

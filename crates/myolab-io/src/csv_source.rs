@@ -177,7 +177,14 @@ impl<R: BufRead> CsvSource<R> {
                     })
                 }
             };
-            let unit = parse_unit(&sym).ok_or_else(|| IoError::Format {
+            // empty brackets (`STIM [ ]`, as labs' exports write a channel without a unit)
+            // are a unit-less channel
+            let unit = if sym.trim().is_empty() {
+                parse_unit("1")
+            } else {
+                parse_unit(&sym)
+            };
+            let unit = unit.ok_or_else(|| IoError::Format {
                 path: path.into(),
                 line: header_no,
                 message: format!("column {} `{}`: unknown unit `{sym}`", i + 1, names[i]),

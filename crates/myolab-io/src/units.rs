@@ -47,9 +47,7 @@ pub fn parse_unit(symbol: &str) -> Option<Unit> {
         "uN" | "µN" | "μN" => u(Force, "mN", 1e-3),
         "mm/s" | "mm_per_s" => u(Velocity, "mm/s", 1.0),
         "m/s" => u(Velocity, "mm/s", 1e3),
-        // an empty unit (`STIM [ ]`, as Aurora's and LabVIEW's exports write a channel
-        // without one) is a unit-less channel
-        "TTL" | "1" | "-" | "" => u(Dimensionless, "1", 1.0),
+        "TTL" | "1" | "-" => u(Dimensionless, "1", 1.0),
         "V" => u(Voltage, "V", 1.0),
         "mV" => u(Voltage, "V", 1e-3),
         _ => None,

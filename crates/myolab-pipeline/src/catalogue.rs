@@ -170,6 +170,15 @@ pub fn models() -> Vec<ModelDoc> {
         },
         ModelDoc {
             other_presets: vec![],
+            kind: "van_soest_hatze",
+            summary: "van Soest & Bobbert's Hill model (CE with Hill's a and b, force-length parabola with exponential tails, eccentric branch to fasymp) ∥ quadratic PEE, in series with a quadratic SEE, driven by Hatze's length-dependent calcium dynamics from blocks of stimulation (one per pulse train); SI units; a muscle file holds the authors' keys (`myolab predict`); defaults are Reuvers & Kistemaker's rat 1",
+            source: "van Soest & Bobbert 1993 (Biol Cybern 69:195); Hatze 1981; Reuvers & Kistemaker 2025 (bioRxiv 10.1101/2025.09.29.678508), equal to their simulations (tests/reuvers.rs)",
+            state: "gamma (relative free calcium), lce_rel (CE length ÷ optimum)",
+            presets: vec![],
+            parameters: myolab_core::model::van_soest_hatze::VanSoestHatze::parameter_info().into_iter().map(Into::into).collect(),
+        },
+        ModelDoc {
+            other_presets: vec![],
             kind: "stimulus_activation",
             summary: "activation from a recording's own stimulus times: a pulse of the active-state width per stimulus, delayed by the EMD, through first-order (τ_act, τ_deact) or low-pass (τ) dynamics with gain 1; the activation of `myolab characterize` and `myolab predict`",
             source: "Zajac 1989 (first-order activation); Blümel et al. 2012 eqs. 3-4 (pulse raster, low-pass); myolab's parameterisation, docs/characterize.md",

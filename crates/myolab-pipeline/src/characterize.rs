@@ -594,7 +594,7 @@ fn median_length(r: &MuscleRecording) -> f64 {
 /// element, and the passive fit into a degenerate linear spring).
 fn reference_length(r: &MuscleRecording) -> f64 {
     match r.kind {
-        Kind::Passive | Kind::Ramp | Kind::Isotonic => r.rest_length_mm(),
+        Kind::Passive | Kind::Ramp | Kind::QuickRelease | Kind::Isotonic => r.rest_length_mm(),
         Kind::Twitch | Kind::Tetanus | Kind::WorkLoop => median_length(r),
     }
 }
@@ -685,7 +685,12 @@ fn characterize_as<F: Family>(
         .collect();
     let dynamic: Vec<&MuscleRecording> = recs
         .iter()
-        .filter(|r| matches!(r.kind, Kind::WorkLoop | Kind::Ramp | Kind::Isotonic))
+        .filter(|r| {
+            matches!(
+                r.kind,
+                Kind::WorkLoop | Kind::Ramp | Kind::QuickRelease | Kind::Isotonic
+            )
+        })
         .collect();
     let mut plan: Vec<StagePlan> = Vec::new();
     if !passive.is_empty() {

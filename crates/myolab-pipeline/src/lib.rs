@@ -22,10 +22,12 @@ pub mod osim;
 pub mod plan;
 pub mod recording;
 pub mod run;
+pub mod score;
 pub mod screen;
 pub mod study;
 pub mod text;
 pub mod validate;
+pub mod van_soest_hatze;
 
 pub use error::{ConfigError, Error, Result};
 pub use experiment::Experiment;

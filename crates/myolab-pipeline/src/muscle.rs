@@ -58,8 +58,11 @@ pub enum Kind {
     Tetanus,
     /// Stimuli while the length goes back and forth (at least two reversals).
     WorkLoop,
-    /// Stimuli during a movement in one direction (a ramp, a stretch or a release).
+    /// Stimuli during a movement in one direction (a ramp, a stretch, a step-ramp).
     Ramp,
+    /// A quick release (or quick stretch) under stimulation: a length step, most of its
+    /// change made within 10 ms, to a length then held.
+    QuickRelease,
     /// An afterloaded isotonic contraction on a servo lever (Blümel et al. 2012, section
     /// 2.4): held at its set length until its force reaches the lever's threshold, the muscle
     /// shortens at that force and is returned to the set length as it relaxes
@@ -75,6 +78,7 @@ impl Kind {
             Kind::Tetanus => "tetanus",
             Kind::WorkLoop => "work_loop",
             Kind::Ramp => "ramp",
+            Kind::QuickRelease => "quick_release",
             Kind::Isotonic => "isotonic",
         }
     }
@@ -92,6 +96,9 @@ pub struct MuscleRecording {
     pub length_mm: Vec<f64>,
     pub force_n: Vec<f64>,
     pub stimuli_s: Vec<f64>,
+    /// The end of each stimulus pulse (s), one per stimulus, where the file records it (a
+    /// stimulus channel); empty where it does not (a protocol, a description's train).
+    pub stimulus_ends_s: Vec<f64>,
     /// Resting force (N): the mean over the `rest_samples` before the first stimulus (the
     /// recording's first tenth without stimuli).
     pub baseline_n: f64,
@@ -121,7 +128,34 @@ pub struct IsotonicLever {
     pub weight_n_per_mm: f64,
 }
 
+/// The width given to each stimulus pulse where the file does not record the pulses' ends
+/// (a protocol's stimuli, a description's train), for the pulse trains (s).
+pub const ASSUMED_PULSE_WIDTH_S: f64 = 1e-3;
+
 impl MuscleRecording {
+    /// The stimulus pulses as `(start, end)` (s): the recorded ends, else
+    /// [`ASSUMED_PULSE_WIDTH_S`] after each start.
+    pub fn pulses(&self) -> Vec<(f64, f64)> {
+        if self.stimulus_ends_s.len() == self.stimuli_s.len() {
+            self.stimuli_s
+                .iter()
+                .copied()
+                .zip(self.stimulus_ends_s.iter().copied())
+                .collect()
+        } else {
+            self.stimuli_s
+                .iter()
+                .map(|&t| (t, t + ASSUMED_PULSE_WIDTH_S))
+                .collect()
+        }
+    }
+
+    /// The pulse trains, each from its first pulse's start to its last pulse's end, as
+    /// Reuvers & Kistemaker group them ([`myolab_core::model::van_soest_hatze::pulse_trains`]).
+    pub fn trains(&self) -> Vec<(f64, f64)> {
+        myolab_core::model::van_soest_hatze::pulse_trains(&self.pulses())
+    }
+
     /// Force above rest (N).
     pub fn developed_n(&self) -> Vec<f64> {
         self.force_n.iter().map(|f| f - self.baseline_n).collect()
@@ -282,34 +316,186 @@ pub fn classify(length_mm: &[f64], stimuli: usize) -> Kind {
         (_, true) => {
             // reversals of direction: a moving average over 5 % of the samples, then sign
             // changes of its differences beyond a tenth of the range
-            let n = length_mm.len();
-            let k = (n / 20).max(1);
-            let smooth: Vec<f64> = (0..n.saturating_sub(k))
-                .step_by(k)
-                .map(|i| length_mm[i..i + k].iter().sum::<f64>() / k as f64)
-                .collect();
-            let mut reversals = 0;
-            let mut dir = 0.0_f64;
-            let mut anchor = smooth.first().copied().unwrap_or(0.0);
-            for &x in &smooth {
-                let d = x - anchor;
-                if d.abs() > 0.1 * (hi - lo) {
-                    if dir != 0.0 && d.signum() != dir {
-                        reversals += 1;
-                    }
-                    dir = d.signum();
-                    anchor = x;
-                } else if dir != 0.0 && d.signum() == dir {
-                    anchor = x;
-                }
-            }
-            if reversals >= 2 {
+            if reversals(length_mm, (length_mm.len() / 20).max(1), 0.1 * (hi - lo)) >= 2 {
                 Kind::WorkLoop
             } else {
                 Kind::Ramp
             }
         }
     }
+}
+
+/// Reversals of direction of `x` averaged over blocks of `block` samples: sign changes of
+/// the movement between block means, each movement counted once it exceeds `threshold`.
+fn reversals(x: &[f64], block: usize, threshold: f64) -> usize {
+    let n = x.len();
+    let k = block.max(1);
+    let smooth: Vec<f64> = (0..n.saturating_sub(k))
+        .step_by(k)
+        .map(|i| x[i..i + k].iter().sum::<f64>() / k as f64)
+        .collect();
+    let mut count = 0;
+    let mut dir = 0.0_f64;
+    let mut anchor = smooth.first().copied().unwrap_or(0.0);
+    for &v in &smooth {
+        let d = v - anchor;
+        if d.abs() > threshold {
+            if dir != 0.0 && d.signum() != dir {
+                count += 1;
+            }
+            dir = d.signum();
+            anchor = v;
+        } else if dir != 0.0 && d.signum() == dir {
+            anchor = v;
+        }
+    }
+    count
+}
+
+/// A 5-sample running median: single-sample glitches of a length channel (a lever's
+/// velocity spikes of a few m/s) do not survive it; a movement sampled finely does.
+fn median5(x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(2), (k + 3).min(n));
+            median(x[a..b].to_vec())
+        })
+        .collect()
+}
+
+/// The coefficient of determination of the least-squares fit of `y` by the columns `xs`
+/// (and a constant).
+fn r_squared(y: &[f64], xs: &[&[f64]]) -> f64 {
+    let n = y.len();
+    let m = xs.len() + 1;
+    let col = |j: usize, k: usize| if j < xs.len() { xs[j][k] } else { 1.0 };
+    // normal equations, solved by Gaussian elimination with partial pivoting
+    let mut a = vec![vec![0.0; m + 1]; m];
+    for k in 0..n {
+        for i in 0..m {
+            for j in 0..m {
+                a[i][j] += col(i, k) * col(j, k);
+            }
+            a[i][m] += col(i, k) * y[k];
+        }
+    }
+    for c in 0..m {
+        let p = (c..m)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .expect("rows");
+        a.swap(c, p);
+        if a[c][c].abs() < 1e-300 {
+            return 0.0;
+        }
+        for r in 0..m {
+            if r != c {
+                let f = a[r][c] / a[c][c];
+                for j in c..=m {
+                    a[r][j] -= f * a[c][j];
+                }
+            }
+        }
+    }
+    let beta: Vec<f64> = (0..m).map(|i| a[i][m] / a[i][i]).collect();
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let (mut ss_res, mut ss_tot) = (0.0, 0.0);
+    for k in 0..n {
+        let fit: f64 = (0..m).map(|j| beta[j] * col(j, k)).sum();
+        ss_res += (y[k] - fit).powi(2);
+        ss_tot += (y[k] - mean).powi(2);
+    }
+    if ss_tot > 0.0 {
+        1.0 - ss_res / ss_tot
+    } else {
+        1.0
+    }
+}
+
+/// What a recording is, judged as a real lever records it (issue 31): the "fixed" length of
+/// an isometric trial moves by the compliance of thread and servo, a few tenths of a
+/// millimetre, as its force rises and falls. On the length with single-sample glitches
+/// removed ([`median5`]), with `net` the change from the resting length (the median over
+/// the rest before the first stimulus) to the final one (the median over the last tenth)
+/// and `tol = max(0.02 mm, 20 × the length noise at rest)`:
+/// - **isometric** (twitch, tetanus) when the length comes back (`net ≤ tol`) and its
+///   movement is the servo's transient: explained by the force and its rate (R² ≥ 0.8 of a
+///   linear fit), or farther than half its largest excursion for less than 25 ms in all;
+/// - **work loop** when the length, averaged over 50 ms (or 5 % of the recording, if longer),
+///   reverses its direction twice or more by a quarter of its range or more;
+/// - **quick release** when, otherwise, the length moves to a new length (`net > tol`) and
+///   half or more of that change is made within 10 ms;
+/// - otherwise as [`classify`] says (work loop, ramp, passive, or isometric when still).
+///
+/// On Reuvers et al.'s rat recordings the isometric trials give R² 0.93-0.98 or dwell
+/// 0-13 ms, their quick releases move 0.87-2.1 times their net change within 10 ms and
+/// their step-ramps 0.20-0.24 times: every one of the 88 is recognised as recorded
+/// (`tests/reuvers.rs`).
+pub fn recognise(
+    time_s: &[f64],
+    length_mm: &[f64],
+    force_n: &[f64],
+    stimuli: usize,
+    rest_samples: usize,
+) -> Kind {
+    let basic = classify(length_mm, stimuli);
+    let n = length_mm.len();
+    if stimuli == 0 || basic.is_isometric() || n < 20 {
+        return basic;
+    }
+    let l = median5(length_mm);
+    let rest_n = rest_samples.clamp(1, n);
+    let rest = median(l[..rest_n].to_vec());
+    let noise = length_noise_mm(&length_mm[..if rest_n >= 10 { rest_n } else { n }]);
+    let tail = median(l[n - (n / 10).max(1)..].to_vec());
+    let net = tail - rest;
+    let tol = (20.0 * noise).max(0.02);
+    let isometric = if stimuli == 1 {
+        Kind::Twitch
+    } else {
+        Kind::Tetanus
+    };
+    if net.abs() <= tol {
+        let d: Vec<f64> = l.iter().map(|x| x - rest).collect();
+        let excursion = d.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let dwell_s: f64 = (1..n)
+            .filter(|&k| d[k].abs() > 0.5 * excursion)
+            .map(|k| time_s[k] - time_s[k - 1])
+            .sum();
+        let f = median5(force_n);
+        let rate: Vec<f64> = (0..n)
+            .map(|k| {
+                let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+                (f[b] - f[a]) / (time_s[b] - time_s[a])
+            })
+            .collect();
+        if dwell_s < 0.025 || r_squared(&d, &[&f, &rate]) >= 0.8 {
+            return isometric;
+        }
+        return basic;
+    }
+    // cycles: two or more reversals of a quarter of the range or more, on the length averaged
+    // over 50 ms (or 5 % of the recording), where a servo's transients, 10-20 ms long, are
+    // averaged away
+    let (lo, hi) = min_max(&l);
+    let dt = (time_s[n - 1] - time_s[0]) / (n - 1) as f64;
+    let block = ((0.05 / dt).round() as usize).max(n / 20);
+    if reversals(&l, block, 0.25 * (hi - lo)) >= 2 {
+        return Kind::WorkLoop;
+    }
+    // the largest change within 10 ms against the net change
+    let mut largest = 0.0_f64;
+    let mut j = 0;
+    for k in 0..n {
+        while time_s[k] - time_s[j] > 0.01 {
+            j += 1;
+        }
+        largest = largest.max((l[k] - l[j]).abs());
+    }
+    if largest >= 0.5 * net.abs() {
+        return Kind::QuickRelease;
+    }
+    basic
 }
 
 /// A recording described by a TOML file (a `*.toml` among the recordings of `characterize`
@@ -421,6 +607,28 @@ fn read_data(
     given_stimuli: Option<Vec<f64>>,
 ) -> Result<MuscleRecording> {
     let rec = myolab_io::open::read_recording(path, map)?;
+    for role in [Role::Force, Role::Length] {
+        let named: Vec<&str> = rec
+            .header
+            .channels
+            .iter()
+            .filter(|c| c.role == role)
+            .map(|c| c.name.as_str())
+            .collect();
+        if named.len() > 1 {
+            return Err(Error::input(
+                path,
+                format!(
+                    "{} {} channels ({}): choose one with `--column {}=\"{}\"` (or `[columns]` in a column map or description); the others are then left out",
+                    named.len(),
+                    role.as_str(),
+                    named.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "),
+                    role.as_str(),
+                    named[0]
+                ),
+            ));
+        }
+    }
     let (finfo, force) = rec
         .channel(Role::Force)
         .ok_or_else(|| Error::input(path, "the recording has no force channel"))?;
@@ -461,6 +669,10 @@ fn read_data(
     }
     let t0 = rec.time_s[0];
     let t_end = rec.time_s[rec.time_s.len() - 1];
+    let stimulus_ends_s = match given_stimuli {
+        None => rec.stimulus_ends_s.clone(),
+        Some(_) => Vec::new(),
+    };
     let stimuli: Vec<f64> = match given_stimuli {
         None => rec.stimulus_times_s.clone(),
         Some(_) if !rec.stimulus_times_s.is_empty() => {
@@ -498,7 +710,7 @@ fn read_data(
         ));
     }
     let baseline_n = rest.iter().sum::<f64>() / rest.len() as f64;
-    let mut kind = classify(&length_mm, stimuli.len());
+    let mut kind = recognise(&rec.time_s, &length_mm, &force_n, stimuli.len(), rest.len());
     let lever = matches!(kind, Kind::Ramp | Kind::WorkLoop)
         .then(|| {
             let developed: Vec<f64> = force_n.iter().map(|f| f - baseline_n).collect();
@@ -519,6 +731,7 @@ fn read_data(
         length_mm,
         force_n,
         stimuli_s: stimuli,
+        stimulus_ends_s,
     })
 }
 
@@ -577,6 +790,14 @@ impl Model {
             Model::FourElement(m) => serde_json::to_value(TraceModel::params(m)),
         }
         .expect("parameters serialise")
+    }
+
+    /// The maximal isometric force (N).
+    pub fn fmax_n(&self) -> f64 {
+        match self {
+            Model::TwoElement(m) => m.params().f_max_n,
+            Model::FourElement(m) => TraceModel::params(m).f_max_mn * 1e-3,
+        }
     }
 
     /// Its name in figure legends.
@@ -867,6 +1088,10 @@ pub struct Predicted {
     /// The force's RMSE (N, above rest), whatever is compared.
     pub rmse_force_n: f64,
     pub baseline_n: f64,
+    /// Absolute force on a lab's scale: RMS difference in % of F_max over the accuracy
+    /// paper's window, that window, the scale, and the net work ([`crate::score`]).
+    #[serde(flatten)]
+    pub lab: Option<crate::score::LabScore>,
     /// Per sample: time (s), recorded length (mm), force above rest recorded and predicted
     /// (N), activation; on an isotonic lever also the predicted length (mm).
     #[serde(skip)]
@@ -881,6 +1106,12 @@ pub struct Predicted {
     pub activation: Vec<f64>,
     #[serde(skip)]
     pub predicted_length_mm: Option<Vec<f64>>,
+    /// Absolute force (N), recorded and predicted: the recording's force as read, and the
+    /// model's (a model of force above rest given the recording's baseline back).
+    #[serde(skip)]
+    pub measured_force_n: Vec<f64>,
+    #[serde(skip)]
+    pub predicted_force_n: Vec<f64>,
 }
 
 /// The object `predict --json` prints and writes as `predictions.json`.
@@ -897,19 +1128,82 @@ pub fn read_all(paths: &[PathBuf], map: &ColumnMap) -> Result<Vec<MuscleRecordin
     paths.iter().map(|p| read(p, map)).collect()
 }
 
+/// A muscle file of any kind `predict` takes: one `characterize` writes (two-element or
+/// four-element, with its activation from stimuli), or a lab's van Soest-Hatze model.
+#[derive(Debug, Clone)]
+// one per run, never in bulk: the variants' sizes do not matter
+#[allow(clippy::large_enum_variant)]
+pub enum AnyMuscle {
+    Characterized(Muscle),
+    VanSoestHatze(crate::van_soest_hatze::Muscle),
+}
+
+impl AnyMuscle {
+    /// Read the muscle file `path`, by its `[model] kind`.
+    pub fn load(path: &Path) -> Result<Self> {
+        if model_kind(path)? == crate::van_soest_hatze::KIND {
+            Ok(Self::VanSoestHatze(crate::van_soest_hatze::load(path)?))
+        } else {
+            Ok(Self::Characterized(load_muscle(path)?))
+        }
+    }
+
+    /// The model's maximal isometric force (N), the default scale of `rmse_percent_fmax`.
+    pub fn fmax_n(&self) -> f64 {
+        match self {
+            Self::Characterized(m) => m.model.fmax_n(),
+            Self::VanSoestHatze(m) => m.model.params().fmax,
+        }
+    }
+
+    /// Its name in figure legends.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Self::Characterized(m) => m.model.label(),
+            Self::VanSoestHatze(_) => "van Soest-Hatze model",
+        }
+    }
+}
+
+/// [`predict`] for any muscle file; `fmax_n` (N) is the scale of `rmse_percent_fmax`, the
+/// model's own F_max when `None`.
+pub fn predict_any(m: &AnyMuscle, r: &MuscleRecording, fmax_n: Option<f64>) -> Result<Predicted> {
+    let scale = fmax_n.unwrap_or_else(|| m.fmax_n());
+    match m {
+        AnyMuscle::Characterized(m) => predict_scaled(m, r, scale),
+        AnyMuscle::VanSoestHatze(v) => {
+            let sim = crate::van_soest_hatze::simulate(v, r)?;
+            // above rest as every prediction is scored: the model's own mean over the rest
+            let n = r.rest_samples.clamp(1, sim.fsee_n.len());
+            let f0 = sim.fsee_n[..n].iter().sum::<f64>() / n as f64;
+            let above: Vec<f64> = sim.fsee_n.iter().map(|f| f - f0).collect();
+            let activation = sim
+                .gamma
+                .iter()
+                .zip(&sim.lcerel)
+                .map(|(&g, &l)| v.model.active_state(g, l))
+                .collect();
+            finish(r, above, None, activation, sim.fsee_n, scale)
+        }
+    }
+}
+
 /// Drive the muscle with the recording's own length and stimulus, and score the force; on an
 /// isotonic lever, drive it with the stimulus against the lever and score its shortening
-/// from the set length.
+/// from the set length. `rmse_percent_fmax` is of the model's F_max.
 pub fn predict(m: &Muscle, r: &MuscleRecording) -> Result<Predicted> {
+    predict_scaled(m, r, m.model.fmax_n())
+}
+
+fn predict_scaled(m: &Muscle, r: &MuscleRecording, fmax_n: f64) -> Result<Predicted> {
     let w = r.window(m.integrator);
     let failed = |e: String| Error::input(&r.path, format!("prediction: {e}"));
-    let (pred, predicted_length_mm, compared) = match r.lever {
+    let (pred, predicted_length_mm) = match r.lever {
         None => (
             m.model
                 .simulate(m.length_offset_mm, &m.activation, &w)
                 .map_err(failed)?,
             None,
-            "force_n",
         ),
         Some(_) => {
             let (l, mut f) = m
@@ -920,24 +1214,51 @@ pub fn predict(m: &Muscle, r: &MuscleRecording) -> Result<Predicted> {
             let n = r.rest_samples.clamp(1, f.len());
             let f0 = f[..n].iter().sum::<f64>() / n as f64;
             f.iter_mut().for_each(|v| *v -= f0);
-            (f, Some(l), "shortening_mm")
+            (f, Some(l))
         }
     };
     let t0 = r.time_s[0];
     let rel: Vec<f64> = r.stimuli_s.iter().map(|t| t - t0).collect();
     let act = m.activation.signal(&rel)?;
     let activation = r.time_s.iter().map(|t| act.value(t - t0)).collect();
+    let absolute = pred.iter().map(|f| f + r.baseline_n).collect();
+    finish(r, pred, predicted_length_mm, activation, absolute, fmax_n)
+}
+
+/// Score a prediction (force above rest `pred`, absolute `absolute`, on an isotonic lever
+/// the predicted length) against the recording.
+fn finish(
+    r: &MuscleRecording,
+    pred: Vec<f64>,
+    predicted_length_mm: Option<Vec<f64>>,
+    activation: Vec<f64>,
+    absolute: Vec<f64>,
+    fmax_n: f64,
+) -> Result<Predicted> {
     let bad_score = |e: String| Error::input(&r.path, format!("score: {e}"));
-    let force = metrics::score(&w.forces_n, &pred).map_err(|e| bad_score(e.to_string()))?;
-    let s = match (&predicted_length_mm, r.lever) {
+    let measured = r.developed_n();
+    let force = metrics::score(&measured, &pred).map_err(|e| bad_score(e.to_string()))?;
+    let (s, compared) = match (&predicted_length_mm, r.lever) {
         (Some(l), Some(lever)) => {
             let from_set =
                 |v: &[f64]| -> Vec<f64> { v.iter().map(|x| x - lever.set_length_mm).collect() };
-            metrics::score(&from_set(&r.length_mm), &from_set(l))
-                .map_err(|e| bad_score(e.to_string()))?
+            (
+                metrics::score(&from_set(&r.length_mm), &from_set(l))
+                    .map_err(|e| bad_score(e.to_string()))?,
+                "shortening_mm",
+            )
         }
-        _ => force,
+        _ => (force, "force_n"),
     };
+    let lab = crate::score::lab_score(
+        &r.time_s,
+        &r.length_mm,
+        &r.force_n,
+        &absolute,
+        r.kind,
+        &r.trains(),
+        fmax_n,
+    );
     Ok(Predicted {
         file: r.path.display().to_string(),
         kind: r.kind,
@@ -949,12 +1270,15 @@ pub fn predict(m: &Muscle, r: &MuscleRecording) -> Result<Predicted> {
         rmse: s.rmse,
         rmse_force_n: force.rmse,
         baseline_n: r.baseline_n,
+        lab,
         time_s: r.time_s.clone(),
         length_mm: r.length_mm.clone(),
-        measured_n: w.forces_n,
+        measured_n: measured,
         predicted_n: pred,
         activation,
         predicted_length_mm,
+        measured_force_n: r.force_n.clone(),
+        predicted_force_n: absolute,
     })
 }
 

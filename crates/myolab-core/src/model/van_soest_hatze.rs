@@ -483,6 +483,206 @@ impl VanSoestHatze {
     }
 }
 
+/// The source of rat 1's estimates (the defaults).
+const RAT1: &str = "Reuvers & Kistemaker 2025, rat GMe1, improved method (parameters_IM.json)";
+/// The source of the fixed shape constants.
+const FIXED: &str = "van Soest & Bobbert 1993; Hatze 1981, as fixed by Reuvers & Kistemaker 2025";
+
+impl VanSoestHatzeParams {
+    /// Rat 1's estimates by Reuvers & Kistemaker's improved method (their
+    /// `parameters_IM.json`), the defaults that `myolab models` lists; a lab gives its own.
+    pub const RAT1_IMPROVED: Self = Self {
+        fmax: 15.510878632570194,
+        lce_opt: 0.013719357341294466,
+        lsee0: 0.028811150372587746,
+        ksee: 951567.1740157832,
+        lpee0: 0.015131694134827046,
+        kpee: 28730.458669497304,
+        a: 8.818430927017342,
+        b: 0.08188559283646284,
+        tact: 0.05515244185831401,
+        tdeact: 0.02708746050857011,
+        gamma_0: 1e-5,
+        q0: 0.005,
+        k_ca: 8e-6,
+        a_act: -7.369163055099003,
+        b_act: [5.170927028993413, 0.5955111970420514, 0.0],
+        w: 0.5,
+        n: 2.0,
+        fasymp: 1.5,
+        slopfac: 2.0,
+        vfactmin: 0.1,
+    };
+}
+
+impl VanSoestHatze {
+    /// Every parameter with its unit, default (rat 1's improved-method value), what it
+    /// rests on, meaning and source, for `myolab models`. One row per key of the muscle
+    /// file's `[model.parameters]` (`b_act`'s three coefficients as `b_act[0]` … `b_act[2]`).
+    pub fn parameter_info() -> Vec<super::ParamInfo> {
+        use super::Basis::{Assumed, Measured};
+        let d = VanSoestHatzeParams::RAT1_IMPROVED;
+        let row = |name, unit, default, basis, meaning, source| super::ParamInfo {
+            name,
+            unit,
+            default,
+            basis,
+            meaning,
+            source,
+        };
+        vec![
+            row(
+                "fmax",
+                "N",
+                d.fmax,
+                Measured,
+                "maximal isometric CE force",
+                RAT1,
+            ),
+            row(
+                "lce_opt",
+                "m",
+                d.lce_opt,
+                Measured,
+                "CE optimum length",
+                RAT1,
+            ),
+            row("lsee0", "m", d.lsee0, Measured, "SEE slack length", RAT1),
+            row(
+                "ksee",
+                "N/m^2",
+                d.ksee,
+                Measured,
+                "SEE stiffness: F = ksee·(L − lsee0)²",
+                RAT1,
+            ),
+            row("lpee0", "m", d.lpee0, Measured, "PEE slack length", RAT1),
+            row(
+                "kpee",
+                "N/m^2",
+                d.kpee,
+                Measured,
+                "PEE stiffness: F = kpee·(L − lpee0)²",
+                RAT1,
+            ),
+            row(
+                "a",
+                "N",
+                d.a,
+                Measured,
+                "Hill's a (concentric force-velocity)",
+                RAT1,
+            ),
+            row(
+                "b",
+                "m/s",
+                d.b,
+                Measured,
+                "Hill's b at full activation",
+                RAT1,
+            ),
+            row(
+                "tact",
+                "s",
+                d.tact,
+                Measured,
+                "calcium rise time constant",
+                RAT1,
+            ),
+            row(
+                "tdeact",
+                "s",
+                d.tdeact,
+                Measured,
+                "calcium decay time constant",
+                RAT1,
+            ),
+            row(
+                "gamma_0",
+                "1",
+                d.gamma_0,
+                Assumed,
+                "resting relative calcium γ₀",
+                FIXED,
+            ),
+            row("q0", "1", d.q0, Assumed, "resting active state q₀", FIXED),
+            row("kCa", "1", d.k_ca, Assumed, "Hatze's calcium scale", FIXED),
+            row(
+                "a_act",
+                "1",
+                d.a_act,
+                Assumed,
+                "exponent of the active-state relation",
+                RAT1,
+            ),
+            row(
+                "b_act[0]",
+                "1",
+                d.b_act[0],
+                Assumed,
+                "length dependence of the active state, constant term",
+                RAT1,
+            ),
+            row(
+                "b_act[1]",
+                "1",
+                d.b_act[1],
+                Assumed,
+                "length dependence of the active state, per l_CE/l_CE,opt",
+                RAT1,
+            ),
+            row(
+                "b_act[2]",
+                "1",
+                d.b_act[2],
+                Assumed,
+                "length dependence of the active state, per (l_CE/l_CE,opt)²",
+                RAT1,
+            ),
+            row(
+                "w",
+                "l_CE,opt",
+                d.w,
+                Assumed,
+                "width of the force-length parabola",
+                FIXED,
+            ),
+            row(
+                "n",
+                "1",
+                d.n,
+                Assumed,
+                "force-length exponent (2 only: the tails are a parabola's)",
+                FIXED,
+            ),
+            row(
+                "fasymp",
+                "1",
+                d.fasymp,
+                Assumed,
+                "eccentric force asymptote relative to the isometric force",
+                FIXED,
+            ),
+            row(
+                "slopfac",
+                "1",
+                d.slopfac,
+                Assumed,
+                "concentric ÷ eccentric slope at the isometric point",
+                FIXED,
+            ),
+            row(
+                "vfactmin",
+                "1",
+                d.vfactmin,
+                Assumed,
+                "b at rest ÷ b at full activation",
+                FIXED,
+            ),
+        ]
+    }
+}
+
 /// `F = k·e²` for `e > 0`, else 0; returns force and stiffness.
 fn quadratic_spring(k: f64, elongation: f64) -> (f64, f64) {
     if elongation > 0.0 {
@@ -568,31 +768,8 @@ pub fn pulse_trains(pulses: &[(f64, f64)]) -> Vec<(f64, f64)> {
 mod tests {
     use super::*;
 
-    /// Rat 1's estimates by the improved method (Reuvers & Kistemaker 2025,
-    /// `parameters_IM.json`).
     pub(crate) fn rat1() -> VanSoestHatzeParams {
-        VanSoestHatzeParams {
-            fmax: 15.510878632570194,
-            lce_opt: 0.013719357341294466,
-            lsee0: 0.028811150372587746,
-            ksee: 951567.1740157832,
-            lpee0: 0.015131694134827046,
-            kpee: 28730.458669497304,
-            a: 8.818430927017342,
-            b: 0.08188559283646284,
-            tact: 0.05515244185831401,
-            tdeact: 0.02708746050857011,
-            gamma_0: 1e-5,
-            q0: 0.005,
-            k_ca: 8e-6,
-            a_act: -7.369163055099003,
-            b_act: [5.170927028993413, 0.5955111970420514, 0.0],
-            w: 0.5,
-            n: 2.0,
-            fasymp: 1.5,
-            slopfac: 2.0,
-            vfactmin: 0.1,
-        }
+        VanSoestHatzeParams::RAT1_IMPROVED
     }
 
     fn model() -> VanSoestHatze {
@@ -712,6 +889,20 @@ mod tests {
             m.equilibrium(0.02, p.gamma_0),
             Err(SimError::NoEquilibrium { .. })
         ));
+    }
+
+    #[test]
+    fn the_catalogue_has_one_row_per_file_key() {
+        let names: Vec<&str> = VanSoestHatze::parameter_info()
+            .iter()
+            .map(|p| p.name)
+            .collect();
+        let keys = [
+            "fmax", "lce_opt", "lsee0", "ksee", "lpee0", "kpee", "a", "b", "tact", "tdeact",
+            "gamma_0", "q0", "kCa", "a_act", "b_act[0]", "b_act[1]", "b_act[2]", "w", "n",
+            "fasymp", "slopfac", "vfactmin",
+        ];
+        assert_eq!(names, keys);
     }
 
     #[test]

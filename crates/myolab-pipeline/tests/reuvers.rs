@@ -1,0 +1,163 @@
+//! Reuvers & Kistemaker's rat medial gastrocnemius (rat 1, `../shared/data/
+//! reuvers-2025-rat-gm/`): the lab's files read as written, every recording recognised as
+//! the protocol it was, and the lab's own model (van Soest & Bobbert with Hatze's calcium
+//! dynamics, their improved-method estimates) predicting every recording as the authors'
+//! own simulations do, scored as their accuracy paper scores it. Skipped, with a message,
+//! where the shared folder is absent.
+
+use myolab_io::csv_source::ColumnMap;
+use myolab_pipeline::muscle::{self, AnyMuscle, Kind};
+use std::path::{Path, PathBuf};
+
+fn shared() -> Option<PathBuf> {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/reuvers-2025-rat-gm");
+    if d.is_dir() {
+        Some(d)
+    } else {
+        eprintln!("skipped: {} is absent", d.display());
+        None
+    }
+}
+
+fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "csv"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// The authors' `parameters_IM.json` pasted into a muscle file, key for key.
+fn muscle_file(dir: &Path, out: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(dir.join("authors-model/parameters_IM.json")).unwrap();
+    let v: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text).unwrap();
+    let mut s = String::from("[model]\nkind = \"van_soest_hatze\"\n[model.parameters]\n");
+    for (k, x) in v {
+        s.push_str(&format!("{k} = {x}\n"));
+    }
+    let p = out.join("rat1-IM.toml");
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+fn force_map() -> ColumnMap {
+    let mut map = ColumnMap::default();
+    map.columns.insert("force".into(), "fGM [N]".into());
+    map
+}
+
+fn csv_column(p: &Path, col: usize) -> Vec<f64> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn the_lab_files_need_one_choice_and_every_protocol_is_recognised() {
+    let Some(dir) = shared() else { return };
+    let one = dir.join("recordings/ISOM/GMe1_ISOM05_OR.csv");
+    // two force channels: refused, naming both and how to choose
+    let e = muscle::read(&one, &ColumnMap::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`fGM [N]`") && e.contains("`fGL [N]`") && e.contains("--column force="),
+        "{e}"
+    );
+    for (folder, kind) in [
+        ("ISOM", Kind::Tetanus),
+        ("QR", Kind::QuickRelease),
+        ("SR", Kind::Ramp),
+        ("SSC", Kind::WorkLoop),
+    ] {
+        for f in files(&dir.join("recordings").join(folder)) {
+            let r = muscle::read(&f, &force_map()).unwrap();
+            assert_eq!(r.kind, kind, "{}", f.display());
+            // the stimulator's volts read as pulses with their ends
+            assert_eq!(r.stimulus_ends_s.len(), r.stimuli_s.len());
+            assert!(r.stimuli_s.len() >= 3);
+        }
+    }
+}
+
+#[test]
+fn the_labs_model_predicts_every_recording_as_its_authors_and_reproduces_their_table() {
+    let Some(dir) = shared() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let m = AnyMuscle::load(&muscle_file(&dir, tmp.path())).unwrap();
+    let fmax = m.fmax_n();
+    // the accuracy paper's table (improved method): mean % of F_max per experiment kind
+    let published = [("QR", 3.3), ("SR", 2.8), ("ISOM", 5.4), ("SSC", 5.4)];
+    let mut total = 0;
+    for (folder, table) in published {
+        let mut scores = Vec::new();
+        for f in files(&dir.join("recordings").join(folder)) {
+            let r = muscle::read(&f, &force_map()).unwrap();
+            let p = muscle::predict_any(&m, &r, Some(15.51)).unwrap();
+            let name = f
+                .file_name()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .replace("_OR", "_IM");
+            let theirs = csv_column(
+                &dir.join("authors-model/simulations")
+                    .join(folder)
+                    .join(name),
+                3,
+            );
+            let rms = (p
+                .predicted_force_n
+                .iter()
+                .zip(&theirs)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                / theirs.len() as f64)
+                .sqrt();
+            assert!(
+                rms < 1e-3 * fmax,
+                "{}: {rms} N from the authors' Fsee",
+                f.display()
+            );
+            scores.push(p.lab.unwrap().rmse_percent_fmax);
+            total += 1;
+        }
+        let mean = scores.iter().sum::<f64>() / scores.len() as f64;
+        eprintln!(
+            "{folder}: {} recordings, {mean:.2} % of F_max (published {table})",
+            scores.len()
+        );
+        assert!(
+            (mean - table).abs() < 0.051,
+            "{folder}: {mean} against {table}"
+        );
+    }
+    assert_eq!(total, 88);
+}
+
+#[test]
+fn a_muscle_file_of_the_labs_model_names_a_missing_or_unknown_key() {
+    let Some(dir) = shared() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(muscle_file(&dir, tmp.path())).unwrap();
+    let p = tmp.path().join("bad.toml");
+    std::fs::write(&p, good.replace("slopfac", "slopefac")).unwrap();
+    let e = AnyMuscle::load(&p).unwrap_err().to_string();
+    assert!(e.contains("slopefac") && e.contains("bad.toml"), "{e}");
+    let without: String = good
+        .lines()
+        .filter(|l| !l.starts_with("kCa"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&p, without).unwrap();
+    let e = AnyMuscle::load(&p).unwrap_err().to_string();
+    assert!(e.contains("kCa"), "{e}");
+    std::fs::write(&p, good.replace("n = 2.0", "n = 3.0")).unwrap();
+    let e = AnyMuscle::load(&p).unwrap_err().to_string();
+    assert!(e.contains("`n` = 3") && e.contains("parabola"), "{e}");
+}
