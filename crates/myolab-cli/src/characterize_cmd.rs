@@ -31,6 +31,88 @@ fn stems(paths: &[PathBuf]) -> Vec<String> {
         .collect()
 }
 
+/// `characterize --model van_soest_hatze`: the lab's model fitted to the recordings
+/// ([`myolab_pipeline::characterize::van_soest_hatze`]), its muscle file written to `out`.
+fn characterize_van_soest_hatze(
+    recordings: &[PathBuf],
+    out: &Path,
+    length_offset_mm: Option<f64>,
+    given: &[String],
+    sel: &Columns,
+    accept_poor_fit: bool,
+    json: bool,
+) -> Result<()> {
+    use myolab_pipeline::characterize::van_soest_hatze as vsh;
+    let given = parse_given(given)?;
+    Outputs::new()
+        .reads_all("recording", &muscle::input_files(recordings))
+        .file("--out", out)
+        .check()?;
+    let recs = muscle::read_all(recordings, &sel.map()?)?;
+    print_kinds(&recs);
+    let c = vsh::characterize(
+        &recs,
+        &given,
+        length_offset_mm.unwrap_or(0.0),
+        Some(|s| eprintln!("{s}")),
+    )?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&c)?);
+    } else {
+        for (n, se) in &c.std_errors {
+            let v = serde_json::to_value(c.parameters)?[*n]
+                .as_f64()
+                .unwrap_or(f64::NAN);
+            println!("{n:>8} = {v:.5e} ± {se:.2e}");
+        }
+        for (f, k, e) in &c.recordings {
+            println!("{f} ({}): {e:.2} % of fmax", k.as_str());
+        }
+        for u in &c.undetermined {
+            println!("not determined: {u}");
+        }
+    }
+    if !c.problems.is_empty() && !accept_poor_fit {
+        bail!(
+            "the fit cannot be trusted: {}; nothing written (to accept it: --accept-poor-fit)",
+            c.problems.join("; ")
+        );
+    }
+    let header = format!(
+        "myolab characterize --model van_soest_hatze: {} recording(s)",
+        recs.len()
+    );
+    write_string_atomic(out, &vsh::muscle_file_text(&c, &header))?;
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+fn parse_given(given: &[String]) -> Result<Vec<(String, f64)>> {
+    given
+        .iter()
+        .map(|kv| {
+            kv.split_once('=')
+                .and_then(|(k, v)| Some((k.trim().to_string(), v.trim().parse::<f64>().ok()?)))
+                .ok_or_else(|| anyhow::anyhow!("--given `{kv}`: expected NAME=VALUE with a number"))
+        })
+        .collect()
+}
+
+/// The recognised kind of every recording, on standard error, before any fit starts.
+fn print_kinds(recs: &[MuscleRecording]) {
+    eprintln!("{} recording(s):", recs.len());
+    eprintln!("  {:<14} {:>8} {:>8}  file", "kind", "stimuli", "samples");
+    for r in recs {
+        eprintln!(
+            "  {:<14} {:>8} {:>8}  {}",
+            r.kind.as_str(),
+            r.stimuli_s.len(),
+            r.time_s.len(),
+            r.path.display()
+        );
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 pub fn characterize_cmd(
     recordings: &[PathBuf],
@@ -50,8 +132,22 @@ pub fn characterize_cmd(
     if recordings.is_empty() {
         bail!("give at least one recording");
     }
+    if model == myolab_pipeline::van_soest_hatze::KIND {
+        if preset.is_some() || activation != "first_order" || integrator != "rk4" {
+            bail!("--model van_soest_hatze has its own activation (Hatze's calcium dynamics), integration (adaptive RODAS3) and no preset: leave out --preset, --activation and --integrator");
+        }
+        return characterize_van_soest_hatze(
+            recordings,
+            out,
+            length_offset_mm,
+            given,
+            sel,
+            accept_poor_fit,
+            json,
+        );
+    }
     let Some(model) = ModelKind::parse(model) else {
-        bail!("--model {model}: expected two_element or four_element");
+        bail!("--model {model}: expected two_element, four_element or van_soest_hatze");
     };
     let Some(dynamics) = Dynamics::parse(activation) else {
         bail!("--activation {activation}: expected first_order or low_pass");
@@ -59,14 +155,7 @@ pub fn characterize_cmd(
     let Some(integrator) = muscle::integrator_named(integrator) else {
         bail!("--integrator {integrator}: expected rk4 or sdirk2");
     };
-    let given = given
-        .iter()
-        .map(|kv| {
-            kv.split_once('=')
-                .and_then(|(k, v)| Some((k.trim().to_string(), v.trim().parse::<f64>().ok()?)))
-                .ok_or_else(|| anyhow::anyhow!("--given `{kv}`: expected NAME=VALUE with a number"))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let given = parse_given(given)?;
     Outputs::new()
         .reads_all("recording", &muscle::input_files(recordings))
         .file("--out", out)
@@ -74,14 +163,7 @@ pub fn characterize_cmd(
         .check()?;
     // the readers' warnings are the characterization's (printed with it)
     let recs = muscle::read_all(recordings, &sel.map()?)?;
-    eprintln!(
-        "characterizing {} recording(s): {}",
-        recs.len(),
-        recs.iter()
-            .map(|r| format!("{} ({})", r.path.display(), r.kind.as_str()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    print_kinds(&recs);
     let c = characterize(
         &recs,
         &Options {

@@ -531,3 +531,59 @@ fn a_four_element_muscle_is_characterized_and_predicted_and_refused_where_it_doe
     );
     assert!(!dir.path().join("v").exists());
 }
+
+#[test]
+fn predict_runs_a_labs_model_file_and_scores_it_on_the_labs_scale() {
+    let muscle = repo().join("examples/van-soest-hatze/rat1-IM.toml");
+    let rec = example("loop-4.csv");
+    // a scale that is no force is refused before anything runs
+    for bad in ["-1", "0", "nan"] {
+        let o = output([
+            "predict".as_ref(),
+            muscle.as_os_str(),
+            rec.as_os_str(),
+            "--fmax-n".as_ref(),
+            bad.as_ref(),
+        ]);
+        assert!(!o.status.success());
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("--fmax-n"),
+            "{bad}"
+        );
+    }
+    let shared =
+        repo().join("../shared/data/reuvers-2025-rat-gm/recordings/SSC/GMe1_SSC_PA01_1_OR.csv");
+    if !shared.is_file() {
+        eprintln!("skipped the rat recording: {} is absent", shared.display());
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pred");
+    let p = run_json([
+        "predict".as_ref(),
+        muscle.as_os_str(),
+        shared.as_os_str(),
+        "--column".as_ref(),
+        "force=fGM [N]".as_ref(),
+        "--fmax-n".as_ref(),
+        "15.51".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--json".as_ref(),
+    ]);
+    let r = &p["recordings"][0];
+    assert_eq!(r["kind"], "work_loop");
+    assert_eq!(r["fmax_n"], 15.51);
+    // 7.05 % over the first train's onset to the last one's offset (the authors' own trace
+    // of this recording is the same to 2e-6 of F_max, tests/reuvers.rs)
+    let e = r["rmse_percent_fmax"].as_f64().unwrap();
+    assert!((e - 7.05).abs() < 0.01, "{e}");
+    let w = r["window_s"].as_array().unwrap();
+    assert!((w[0].as_f64().unwrap() - 1.01).abs() < 0.001, "{w:?}");
+    let csv = std::fs::read_to_string(out.join("GMe1_SSC_PA01_1_OR.csv")).unwrap();
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",measured_force_N,predicted_force_N"));
+}

@@ -31,6 +31,7 @@
 //! apart) is refused unless accepted, as for `myolab fit`.
 
 mod family;
+pub mod van_soest_hatze;
 
 use crate::error::{Error, Result};
 use crate::muscle::{Kind, Muscle, MuscleRecording};

@@ -74,6 +74,10 @@ pub enum Error {
     /// A plan that lacks what the command needs (`[fit]`, `[[predict]]`).
     #[error("{0}")]
     Plan(&'static str),
+    /// A characterization that cannot start or run (a start the data do not give, a stage
+    /// the fitter refuses).
+    #[error("characterize: {0}")]
+    Characterize(String),
     /// A model file written by `myolab fit` that cannot be loaded.
     #[error("{}: {problem}", path.display())]
     Fitted { path: PathBuf, problem: String },

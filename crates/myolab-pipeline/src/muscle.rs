@@ -354,7 +354,7 @@ fn reversals(x: &[f64], block: usize, threshold: f64) -> usize {
 
 /// A 5-sample running median: single-sample glitches of a length channel (a lever's
 /// velocity spikes of a few m/s) do not survive it; a movement sampled finely does.
-fn median5(x: &[f64]) -> Vec<f64> {
+pub(crate) fn median5(x: &[f64]) -> Vec<f64> {
     let n = x.len();
     (0..n)
         .map(|k| {

@@ -94,10 +94,8 @@ mod tests {
     #[test]
     fn windows_follow_the_accuracy_paper() {
         let trains = [(0.5, 0.6), (1.0, 1.2)];
-        assert_eq!(
-            window(Kind::Tetanus, &trains, 0.0, 2.0),
-            [0.5, 1.3000000000000003]
-        );
+        let w = window(Kind::Tetanus, &trains, 0.0, 2.0);
+        assert!(w[0] == 0.5 && (w[1] - 1.3).abs() < 1e-12, "{w:?}");
         assert_eq!(window(Kind::WorkLoop, &trains, 0.0, 2.0), [0.5, 1.2]);
         assert_eq!(window(Kind::QuickRelease, &trains, 0.0, 2.0), [0.5, 1.2]);
         assert_eq!(window(Kind::Twitch, &[(0.5, 0.51)], 0.0, 0.55), [0.5, 0.55]);

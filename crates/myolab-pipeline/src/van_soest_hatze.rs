@@ -53,6 +53,10 @@ struct File {
     length_offset_mm: f64,
     #[serde(default)]
     integration: Option<Integration>,
+    /// The report `characterize --model van_soest_hatze` writes (read, not used).
+    #[serde(default)]
+    #[allow(dead_code)]
+    characterize: Option<toml::Value>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -937,7 +937,7 @@ fn a_quick_release_determines_the_series_elasticity() {
             83,
         )),
     ];
-    assert_eq!(recs[2].kind, Kind::Ramp);
+    assert_eq!(recs[2].kind, Kind::QuickRelease);
     let c = characterize_without_slow_test(&recs);
     let stage = c
         .stages

@@ -161,3 +161,59 @@ fn a_muscle_file_of_the_labs_model_names_a_missing_or_unknown_key() {
     let e = AnyMuscle::load(&p).unwrap_err().to_string();
     assert!(e.contains("`n` = 3") && e.contains("parabola"), "{e}");
 }
+
+/// `characterize --model van_soest_hatze` on rat 1's isometric, quick-release and step-ramp
+/// recordings, then every recording predicted from that muscle: at least as well as the
+/// authors' own estimates predict them (their table: QR 3.3, SR 2.8, ISOM 5.4, SSC 5.4 % of
+/// F_max; the SSCs were never fitted, by them or here).
+#[test]
+fn characterized_on_its_own_recordings_the_labs_model_predicts_the_held_out_cycles_as_well_as_the_authors(
+) {
+    use myolab_pipeline::characterize::van_soest_hatze as vsh;
+    let Some(dir) = shared() else { return };
+    let mut train = Vec::new();
+    for folder in ["ISOM", "QR", "SR"] {
+        for f in files(&dir.join("recordings").join(folder)) {
+            train.push(muscle::read(&f, &force_map()).unwrap());
+        }
+    }
+    let c = vsh::characterize(&train, &[], 0.0, None).unwrap();
+    assert!(c.problems.is_empty(), "{:?}", c.problems);
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("fitted.toml");
+    std::fs::write(&file, vsh::muscle_file_text(&c, "test")).unwrap();
+    let m = AnyMuscle::load(&file).unwrap();
+    for (folder, published) in [("QR", 3.3), ("SR", 2.8), ("ISOM", 5.4), ("SSC", 5.4)] {
+        let scores: Vec<f64> = files(&dir.join("recordings").join(folder))
+            .iter()
+            .map(|f| {
+                let r = muscle::read(f, &force_map()).unwrap();
+                muscle::predict_any(&m, &r, Some(15.51))
+                    .unwrap()
+                    .lab
+                    .unwrap()
+                    .rmse_percent_fmax
+            })
+            .collect();
+        let mean = scores.iter().sum::<f64>() / scores.len() as f64;
+        eprintln!("{folder}: {mean:.2} % of F_max (the authors' estimates: {published})");
+        assert!(
+            mean <= published,
+            "{folder}: {mean} against the authors' {published}"
+        );
+    }
+    // the estimates beside the authors' (improved method): within 10 % where the recordings
+    // determine them the same way (F_max, the SEE's slack length, the calcium time constants)
+    let p = c.parameters;
+    for (name, got, theirs) in [
+        ("fmax", p.fmax, 15.51),
+        ("lsee0", p.lsee0, 0.02881),
+        ("tact", p.tact, 0.05515),
+        ("tdeact", p.tdeact, 0.02709),
+    ] {
+        assert!(
+            (got / theirs - 1.0).abs() < 0.1,
+            "{name}: {got} against {theirs}"
+        );
+    }
+}
