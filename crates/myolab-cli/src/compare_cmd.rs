@@ -44,3 +44,53 @@ pub fn compare_cmd(plans: &[PathBuf], out: Option<&Path>, json: bool) -> Result<
     }
     Ok(())
 }
+
+/// `myolab compare MUSCLE... --recordings R...`: muscle files predicting the same recordings
+/// ([`myolab_pipeline::compare_muscles`]).
+pub fn compare_muscles_cmd(
+    muscles: &[PathBuf],
+    recordings: &[PathBuf],
+    sel: &crate::recordings_cmd::Columns,
+    fmax_n: Option<f64>,
+    out: Option<&Path>,
+    json: bool,
+) -> Result<()> {
+    if let Some(f) = fmax_n {
+        if !(f.is_finite() && f > 0.0) {
+            anyhow::bail!("--fmax-n {f}: must be a finite force > 0 (N)");
+        }
+    }
+    Outputs::new()
+        .reads_all("muscle file", muscles)
+        .reads_all(
+            "recording",
+            &myolab_pipeline::muscle::input_files(recordings),
+        )
+        .maybe_dir("--out", out)
+        .check()?;
+    let c = myolab_pipeline::compare_muscles::compare_muscles(
+        muscles,
+        recordings,
+        &sel.map()?,
+        fmax_n,
+    )?;
+    for w in &c.warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some(dir) = out {
+        let staged = StagedDir::begin(dir, "compare")?;
+        write_string_atomic(
+            &staged.path().join("compare.json"),
+            &serde_json::to_string_pretty(&c)?,
+        )?;
+        write_string_atomic(&staged.path().join("compare.csv"), &c.csv())?;
+        write_string_atomic(&staged.path().join("compare.md"), &c.markdown())?;
+        staged.commit()?;
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&c)?);
+    } else {
+        print!("{}", c.markdown());
+    }
+    Ok(())
+}

@@ -189,9 +189,20 @@ enum Command {
     /// them: per-trial percent RMS and NRMSD, leave-one-trial-out errors, fitted parameters,
     /// AIC and BIC.
     Compare {
-        /// Plans predicting the same trials from the same recordings.
+        /// Plans predicting the same trials from the same recordings; or, with
+        /// --recordings, muscle files (as `predict` takes) predicting those recordings.
         #[arg(required = true, num_args = 2..)]
         plans: Vec<PathBuf>,
+        /// Recordings the muscle files predict, side by side on one scale
+        /// (`rmse_percent_fmax` per recording and muscle, mean ± SD per kind).
+        #[arg(long, num_args = 1..)]
+        recordings: Vec<PathBuf>,
+        #[command(flatten)]
+        select: recordings_cmd::Columns,
+        /// With --recordings: the force (N) every percentage is of (default: the first
+        /// muscle's F_max).
+        #[arg(long, value_name = "F", allow_negative_numbers = true)]
+        fmax_n: Option<f64>,
         /// Output folder: compare.json, compare.csv, compare.md and a figure per trial.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -404,8 +415,26 @@ fn dispatch(cli: Cli) -> Result<()> {
             plot,
             json,
         ),
-        Command::Compare { plans, out, json } => {
-            compare_cmd::compare_cmd(&plans, out.as_deref(), json)
+        Command::Compare {
+            plans,
+            recordings,
+            select,
+            fmax_n,
+            out,
+            json,
+        } => {
+            if recordings.is_empty() {
+                compare_cmd::compare_cmd(&plans, out.as_deref(), json)
+            } else {
+                compare_cmd::compare_muscles_cmd(
+                    &plans,
+                    &recordings,
+                    &select,
+                    fmax_n,
+                    out.as_deref(),
+                    json,
+                )
+            }
         }
         Command::Screen {
             references,

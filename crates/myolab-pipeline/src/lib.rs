@@ -14,6 +14,7 @@ pub mod analyze;
 pub mod catalogue;
 pub mod characterize;
 pub mod compare;
+pub mod compare_muscles;
 pub mod error;
 pub mod experiment;
 mod locate;
