@@ -31,13 +31,19 @@ fn files(dir: &Path) -> Vec<PathBuf> {
 
 /// The authors' `parameters_IM.json` pasted into a muscle file, key for key.
 fn muscle_file(dir: &Path, out: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(dir.join("authors-model/parameters_IM.json")).unwrap();
+    muscle_file_of(dir, out, "IM")
+}
+
+/// The authors' `parameters_{method}.json` (IM: improved, TM: traditional) as a muscle file.
+fn muscle_file_of(dir: &Path, out: &Path, method: &str) -> PathBuf {
+    let text = std::fs::read_to_string(dir.join(format!("authors-model/parameters_{method}.json")))
+        .unwrap();
     let v: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text).unwrap();
     let mut s = String::from("[model]\nkind = \"van_soest_hatze\"\n[model.parameters]\n");
     for (k, x) in v {
         s.push_str(&format!("{k} = {x}\n"));
     }
-    let p = out.join("rat1-IM.toml");
+    let p = out.join(format!("rat1-{method}.toml"));
     std::fs::write(&p, s).unwrap();
     p
 }
@@ -216,4 +222,50 @@ fn characterized_on_its_own_recordings_the_labs_model_predicts_the_held_out_cycl
             "{name}: {got} against {theirs}"
         );
     }
+}
+
+/// Both of the authors' estimates compared by `compare --recordings` on every recording: the
+/// improved method's row of their table (whose simulations are shared) and the traditional
+/// method's (whose are not: myolab's predictions alone give it), to the table's digits.
+#[test]
+fn compare_puts_both_of_the_authors_estimates_side_by_side_and_gives_both_rows_of_their_table() {
+    use myolab_pipeline::compare_muscles::compare_muscles;
+    let Some(dir) = shared() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let muscles = [
+        muscle_file_of(&dir, tmp.path(), "IM"),
+        muscle_file_of(&dir, tmp.path(), "TM"),
+    ];
+    let recordings: Vec<PathBuf> = ["ISOM", "QR", "SR", "SSC"]
+        .iter()
+        .flat_map(|f| files(&dir.join("recordings").join(f)))
+        .collect();
+    let c = compare_muscles(&muscles, &recordings, &force_map(), Some(15.51)).unwrap();
+    // mean ± SD per kind, improved then traditional (Reuvers & Kistemaker's table)
+    let table = [
+        (Kind::QuickRelease, [(3.3, 1.5), (5.6, 3.4)]),
+        (Kind::Ramp, [(2.8, 0.9), (5.6, 0.8)]),
+        (Kind::Tetanus, [(5.4, 3.0), (6.8, 3.2)]),
+        (Kind::WorkLoop, [(5.4, 3.1), (6.2, 3.0)]),
+    ];
+    for (kind, rows) in table {
+        let k = c.summary.iter().find(|s| s.kind == kind).unwrap();
+        for (j, (mean, sd)) in rows.iter().enumerate() {
+            eprintln!(
+                "{kind:?} {}: {:.2} ± {:.2} (published {mean} ± {sd})",
+                c.models[j], k.mean[j], k.sd[j]
+            );
+            assert!(
+                (k.mean[j] - mean).abs() < 0.1,
+                "{kind:?} method {j}: {} against {mean}",
+                k.mean[j]
+            );
+            assert!(
+                (k.sd[j] - sd).abs() < 0.1,
+                "{kind:?} method {j}: SD {} against {sd}",
+                k.sd[j]
+            );
+        }
+    }
+    assert!(c.markdown().contains("| work_loop | 54 |"));
 }
