@@ -546,7 +546,7 @@ fn characterize(
         .map_err(input_error)?;
     Ok((
         to_json(&c.to_json())?,
-        c.muscle_file_text(&recordings),
+        myolab_pipeline::muscle::with_reader(c.muscle_file_text(&recordings), &map),
         c.warnings.clone(),
     ))
 }
@@ -575,8 +575,9 @@ fn predict<'py>(
     let (results, warnings) = py
         .allow_threads(|| -> myolab_pipeline::Result<_> {
             let m = muscle::AnyMuscle::load(&muscle)?;
+            let (map, note) = muscle::reader_for(&muscle, map)?;
             let recs = muscle::read_all(&recordings, &map)?;
-            let mut warnings = Vec::new();
+            let mut warnings: Vec<String> = note.into_iter().collect();
             let mut results = Vec::new();
             for r in &recs {
                 for w in &r.warnings {

@@ -48,7 +48,8 @@ fn characterize_van_soest_hatze(
         .reads_all("recording", &muscle::input_files(recordings))
         .file("--out", out)
         .check()?;
-    let recs = muscle::read_all(recordings, &sel.map()?)?;
+    let map = sel.map()?;
+    let recs = muscle::read_all(recordings, &map)?;
     print_kinds(&recs);
     let c = vsh::characterize(
         &recs,
@@ -82,7 +83,10 @@ fn characterize_van_soest_hatze(
         "myolab characterize --model van_soest_hatze: {} recording(s)",
         recs.len()
     );
-    write_string_atomic(out, &vsh::muscle_file_text(&c, &header))?;
+    write_string_atomic(
+        out,
+        &muscle::with_reader(vsh::muscle_file_text(&c, &header), &map),
+    )?;
     eprintln!("wrote {}", out.display());
     Ok(())
 }
@@ -206,7 +210,7 @@ pub fn characterize_cmd(
         }
         None => None,
     };
-    let text = c.muscle_file_text(recordings);
+    let text = muscle::with_reader(c.muscle_file_text(recordings), &sel.map()?);
     write_string_atomic(out, &text)?;
     if let Some(s) = staged {
         s.commit()?;
@@ -323,7 +327,11 @@ pub fn predict_cmd(
         .maybe_dir("--out", out)
         .check()?;
     let m = muscle::AnyMuscle::load(muscle_file)?;
-    let recs = muscle::read_all(recordings, &sel.map()?)?;
+    let (map, note) = muscle::reader_for(muscle_file, sel.map()?)?;
+    if let Some(n) = note {
+        eprintln!("note: {n}");
+    }
+    let recs = muscle::read_all(recordings, &map)?;
     for r in &recs {
         for w in &r.warnings {
             eprintln!("warning: {}: {w}", r.path.display());

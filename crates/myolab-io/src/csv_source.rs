@@ -37,25 +37,30 @@ use std::path::Path;
 /// [units]                 # optional: units for columns whose header has none
 /// force = "N"
 /// ```
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ColumnMap {
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trial: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub columns: BTreeMap<String, String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub units: BTreeMap<String, String>,
     /// Gear ratio of the lever arm, for every format (workloopR's `fix_GR`): force × G,
     /// length ÷ G.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gear_ratio: Option<f64>,
     /// Multiply length by −1, for every format (workloopR's `invert_position`).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub invert_position: bool,
 }
 
 impl ColumnMap {
+    /// Whether the map changes nothing: no selection, no gear ratio, no inversion.
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
     /// Whether the map selects columns, trials or units: that is for CSV files only.
     pub fn selects_columns(&self) -> bool {
         self.trial.is_some() || !self.columns.is_empty() || !self.units.is_empty()

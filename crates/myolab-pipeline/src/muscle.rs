@@ -1057,6 +1057,7 @@ pub fn muscle_toml(
         integration: Some(m.integrator),
         fit,
         characterize,
+        recordings: None,
     };
     let body = toml::to_string(&f).expect("a muscle file serialises");
     let mut s = String::new();
@@ -1126,6 +1127,66 @@ pub fn predictions_json(muscle_file: &Path, results: &[Predicted]) -> serde_json
 /// Read every recording (each reader's warnings stay in its [`MuscleRecording::warnings`]).
 pub fn read_all(paths: &[PathBuf], map: &ColumnMap) -> Result<Vec<MuscleRecording>> {
     paths.iter().map(|p| read(p, map)).collect()
+}
+
+/// The reader options a muscle file keeps (`[recordings]`: the column map, units, trial,
+/// gear ratio and inversion its recordings were read with), `None` where it keeps none.
+pub fn stored_reader(path: &Path) -> Result<Option<ColumnMap>> {
+    #[derive(Deserialize)]
+    struct Only {
+        #[serde(default)]
+        recordings: Option<ColumnMap>,
+    }
+    let (o, _): (Only, _) = crate::text::load_toml(path)?;
+    Ok(o.recordings.filter(|m| !m.is_default()))
+}
+
+/// `text`, a muscle file, with the reader options `map` appended as its `[recordings]`
+/// table (nothing appended for a map that changes nothing).
+pub fn with_reader(mut text: String, map: &ColumnMap) -> String {
+    if map.is_default() {
+        return text;
+    }
+    #[derive(Serialize)]
+    struct Wrap<'a> {
+        recordings: &'a ColumnMap,
+    }
+    if !text.ends_with('\n') {
+        text.push('\n');
+    }
+    text.push_str("\n# how the recordings were read: `predict` reads its recordings so unless told otherwise\n");
+    text.push_str(&toml::to_string(&Wrap { recordings: map }).expect("a column map serialises"));
+    text
+}
+
+/// The reader options for predicting with the muscle file `path`: those given (`given`,
+/// from the command line), else those the file keeps; and a note saying which were used
+/// where they differ.
+pub fn reader_for(path: &Path, given: ColumnMap) -> Result<(ColumnMap, Option<String>)> {
+    let stored = stored_reader(path)?;
+    Ok(match stored {
+        None => (given, None),
+        Some(s) if given.is_default() => {
+            let note = format!(
+                "reading the recordings as {} was characterized: {}",
+                path.display(),
+                toml::to_string(&s)
+                    .unwrap_or_default()
+                    .trim()
+                    .replace('\n', ", ")
+            );
+            (s, Some(note))
+        }
+        Some(s) if s != given => {
+            let note = format!(
+                "{} was characterized from recordings read otherwise ({}); these are read as the command line says",
+                path.display(),
+                toml::to_string(&s).unwrap_or_default().trim().replace('\n', ", ")
+            );
+            (given, Some(note))
+        }
+        Some(_) => (given, None),
+    })
 }
 
 /// A muscle file of any kind `predict` takes: one `characterize` writes (two-element or

@@ -211,6 +211,10 @@ pub struct FittedFile<M = FittedModel> {
     /// The characterization's report (muscle files).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub characterize: Option<toml::Value>,
+    /// How the recordings were read (muscle files): the reader options `predict` applies
+    /// where its command line gives none ([`crate::muscle::stored_reader`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recordings: Option<myolab_io::csv_source::ColumnMap>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -437,6 +441,7 @@ pub fn fitted_toml(fitted: &Fitted, plan_path: &Path) -> String {
         integration: None,
         fit: Some(toml::Value::Table(report_table(&fitted.report))),
         characterize: None,
+        recordings: None,
     };
     let mut s = format!(
         "# Written by `myolab fit {}`. [model] and length_offset_mm can be loaded with\n# `myolab validate PLAN --model THIS_FILE`; [fit] is the report.\n",

@@ -57,6 +57,10 @@ struct File {
     #[serde(default)]
     #[allow(dead_code)]
     characterize: Option<toml::Value>,
+    /// The reader options ([`crate::muscle::stored_reader`] reads them).
+    #[serde(default)]
+    #[allow(dead_code)]
+    recordings: Option<myolab_io::csv_source::ColumnMap>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -131,4 +135,58 @@ pub fn simulate(m: &Muscle, r: &MuscleRecording) -> Result<Simulated> {
     m.model
         .simulate(&r.time_s, &lmtc, &r.trains(), m.tolerance)
         .map_err(|e| Error::input(&r.path, format!("prediction: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::muscle::{reader_for, with_reader, AnyMuscle};
+    use myolab_io::csv_source::ColumnMap;
+
+    fn example() -> String {
+        std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../examples/van-soest-hatze/rat1-IM.toml"),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_shipped_file_loads_with_the_authors_values() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("m.toml");
+        std::fs::write(&p, example()).unwrap();
+        let m = load(&p).unwrap();
+        assert_eq!(*m.model.params(), VanSoestHatzeParams::RAT1_IMPROVED);
+        assert_eq!(m.length_offset_mm, 0.0);
+        assert_eq!(m.tolerance, Tolerance::default());
+    }
+
+    #[test]
+    fn reader_options_kept_in_the_file_are_applied_unless_the_command_line_gives_its_own() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("m.toml");
+        let mut map = ColumnMap::default();
+        map.columns.insert("force".into(), "fGM [N]".into());
+        map.gear_ratio = Some(2.0);
+        std::fs::write(&p, with_reader(example(), &map)).unwrap();
+        // still a loadable muscle file of its kind
+        assert!(matches!(
+            AnyMuscle::load(&p).unwrap(),
+            AnyMuscle::VanSoestHatze(_)
+        ));
+        let (used, note) = reader_for(&p, ColumnMap::default()).unwrap();
+        assert_eq!(used, map);
+        assert!(note.unwrap().contains("fGM [N]"));
+        let mut other = ColumnMap::default();
+        other.gear_ratio = Some(3.0);
+        let (used, note) = reader_for(&p, other.clone()).unwrap();
+        assert_eq!(used, other);
+        assert!(note.unwrap().contains("read otherwise"));
+        // a file without the table: the command line's, and no note
+        std::fs::write(&p, example()).unwrap();
+        assert_eq!(reader_for(&p, other.clone()).unwrap(), (other, None));
+        // and a map that changes nothing adds no table
+        assert_eq!(with_reader(example(), &ColumnMap::default()), example());
+    }
 }
