@@ -921,7 +921,7 @@ fn characterize_as<F: Family>(
         integrator: opts.integrator,
     };
     let report = FitReport::of_trace(&problem, &fitted, started.elapsed().as_secs_f64());
-    let mut recordings = Vec::new();
+    let mut recordings: Vec<RecordingFit> = Vec::new();
     for r in recs {
         let p = crate::muscle::predict(&muscle, r)?;
         recordings.push(RecordingFit {
@@ -935,6 +935,16 @@ fn characterize_as<F: Family>(
             percent_rms: p.percent_rms,
         });
     }
+    let mut report = report;
+    let moved: Vec<(&str, f64, f64)> = problem
+        .free
+        .iter()
+        .zip(&fitted.fit.params)
+        .map(|(p, v)| (p.name.as_str(), p.initial, *v))
+        .collect();
+    report
+        .problems
+        .extend(honesty_problems(recs, &recordings, &moved));
     let mut assumed = Vec::new();
     for &name in F::REPORTED {
         if !report.estimates.iter().any(|e| e.name == name) && !given.has(name) {
@@ -983,6 +993,133 @@ fn characterize_as<F: Family>(
         warnings,
         notes,
     })
+}
+
+/// The percent RMS above which a fit's own recording counts as not reproduced (100 % is
+/// predicting no force at all), when its RMSE is also [`NOISE_MULTIPLE`] times its noise.
+const POOR_PERCENT_RMS: f64 = 30.0;
+/// How many times its force noise at rest a recording's RMSE may be before it counts as
+/// reproduced far worse than its noise allows.
+const NOISE_MULTIPLE: f64 = 5.0;
+
+/// What the fit's own statistics do not say (issue 31): a recording of the fit reproduced far
+/// worse than its noise allows (RMSE above [`NOISE_MULTIPLE`] times its force noise at rest
+/// and percent RMS above [`POOR_PERCENT_RMS`]), and, with one, a joint fit that ended where
+/// it started (all its free parameters but one within 0.1 % of their starts: a fit that could
+/// not move, whose standard errors are then those of a point it never left).
+fn honesty_problems(
+    recs: &[MuscleRecording],
+    fits: &[RecordingFit],
+    moved: &[(&str, f64, f64)],
+) -> Vec<crate::validate::FitProblem> {
+    let mut out = Vec::new();
+    let mut poor = 0;
+    for (r, f) in recs.iter().zip(fits) {
+        let rest = &r.force_n[..r.rest_samples.clamp(2, r.force_n.len())];
+        let noise = crate::muscle::sample_noise(rest).max(1e-9);
+        if f.compared == "force_n"
+            && f.rmse_n > NOISE_MULTIPLE * noise
+            && f.percent_rms > POOR_PERCENT_RMS
+        {
+            poor += 1;
+            out.push(crate::validate::FitProblem {
+                parameter: None,
+                problem: format!(
+                    "{} ({}) is reproduced at {:.1} % RMS (100 % is predicting no force), {:.0} times its force noise at rest: the fit did not find this muscle",
+                    f.file,
+                    f.kind.as_str(),
+                    f.percent_rms,
+                    f.rmse_n / noise
+                ),
+                determined_by: None,
+            });
+        }
+    }
+    let n = moved.len();
+    let stuck: Vec<&str> = moved
+        .iter()
+        .filter(|(_, start, end)| ((end - start) / start.abs().max(1e-300)).abs() < 1e-3)
+        .map(|(name, ..)| *name)
+        .collect();
+    if poor > 0 && n >= 2 && stuck.len() + 1 >= n {
+        out.push(crate::validate::FitProblem {
+            parameter: None,
+            problem: format!(
+                "the joint fit ended where it started: {} of its {n} parameters moved less than 0.1 % ({}), so its standard errors describe a point it never left; try --integrator sdirk2 (an integration that rings at the recording's rate cannot be fitted), other starting values (--given) or other recordings",
+                stuck.len(),
+                stuck.join(", ")
+            ),
+            determined_by: None,
+        });
+    }
+    out
+}
+
+#[cfg(test)]
+mod honesty_tests {
+    use super::*;
+
+    fn recording(force: Vec<f64>) -> MuscleRecording {
+        let n = force.len();
+        MuscleRecording {
+            path: "loop.csv".into(),
+            time_s: (0..n).map(|k| k as f64 * 1e-3).collect(),
+            length_mm: vec![0.0; n],
+            force_n: force,
+            stimuli_s: vec![0.05],
+            stimulus_ends_s: vec![],
+            baseline_n: 0.0,
+            rest_samples: 50,
+            kind: Kind::WorkLoop,
+            lever: None,
+            warnings: vec![],
+        }
+    }
+
+    fn fit(rmse_n: f64, percent_rms: f64) -> RecordingFit {
+        RecordingFit {
+            file: "loop.csv".into(),
+            kind: Kind::WorkLoop,
+            samples: 200,
+            stimuli: 1,
+            compared: "force_n",
+            rmse_n,
+            rmse_mm: None,
+            percent_rms,
+        }
+    }
+
+    #[test]
+    fn a_stuck_fit_that_does_not_reproduce_its_own_recording_is_named_twice() {
+        // force noise at rest about 0.01 N (alternating ±0.007)
+        let force: Vec<f64> = (0..200)
+            .map(|k| if k % 2 == 0 { 0.007 } else { -0.007 })
+            .collect();
+        let r = [recording(force)];
+        let stuck = [
+            ("f_max_n", 20.0, 23.0),
+            ("v_max_lopt_per_s", 5.0, 5.000_01),
+            ("tau_act_s", 0.01, 0.01),
+        ];
+        let p = honesty_problems(&r, &[fit(0.5, 74.6)], &stuck);
+        assert_eq!(p.len(), 2, "{p:?}");
+        assert!(p[0].problem.contains("74.6 % RMS"), "{}", p[0].problem);
+        assert!(
+            p[1].problem.contains("ended where it started: 2 of its 3"),
+            "{}",
+            p[1].problem
+        );
+        // moved, but still not reproducing its recording: named once
+        let moving = [
+            ("f_max_n", 20.0, 23.0),
+            ("v_max_lopt_per_s", 5.0, 6.0),
+            ("tau_act_s", 0.01, 0.02),
+        ];
+        assert_eq!(honesty_problems(&r, &[fit(0.5, 74.6)], &moving).len(), 1);
+        // at the noise, or a model misfit of a real muscle (18 %): no problem of this kind
+        assert!(honesty_problems(&r, &[fit(0.012, 74.6)], &stuck).is_empty());
+        assert!(honesty_problems(&r, &[fit(0.5, 18.0)], &stuck).is_empty());
+    }
 }
 
 /// The slow activation component's parameters when the characterization tests it, with

@@ -232,7 +232,7 @@ pub(crate) fn length_noise_mm(l: &[f64]) -> f64 {
 
 /// A signal's sample noise: the median absolute successive difference, scaled to a standard
 /// deviation for white noise.
-fn sample_noise(x: &[f64]) -> f64 {
+pub(crate) fn sample_noise(x: &[f64]) -> f64 {
     let d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
     median(d) * 1.4826 / std::f64::consts::SQRT_2
 }
@@ -1059,7 +1059,7 @@ pub fn muscle_toml(
         characterize,
         recordings: None,
     };
-    let body = toml::to_string(&f).expect("a muscle file serialises");
+    let body = crate::text::compact_floats(&toml::to_string(&f).expect("a muscle file serialises"));
     let mut s = String::new();
     for line in header.lines() {
         s.push_str("# ");

@@ -95,3 +95,93 @@ pub fn locate(path: &Path, text: &str, e: Error) -> Error {
         }
     }
 }
+
+/// TOML text with every float literal of more than 20 characters (`toml` writes an `f64` in
+/// full positional form: 1e149 as 150 digits) rewritten in exponent form, the shortest that
+/// reads back to the same `f64` (`{:e}`); strings and comments are left alone. So that a
+/// file a person reads never holds a 300-digit number.
+pub fn compact_floats(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for line in text.split_inclusive('\n') {
+        let mut in_string: Option<char> = None;
+        let mut token = String::new();
+        let flush = |token: &mut String, out: &mut String| {
+            if token.len() > 20 {
+                if let Ok(v) = token.parse::<f64>() {
+                    if v.is_finite() && token.contains('.') {
+                        out.push_str(&format!("{v:e}"));
+                        token.clear();
+                        return;
+                    }
+                }
+            }
+            out.push_str(token);
+            token.clear();
+        };
+        let mut comment = false;
+        for c in line.chars() {
+            if comment {
+                out.push(c);
+                continue;
+            }
+            match in_string {
+                Some(q) => {
+                    out.push(c);
+                    if c == q {
+                        in_string = None;
+                    }
+                }
+                None if c == '"' || c == '\'' => {
+                    flush(&mut token, &mut out);
+                    in_string = Some(c);
+                    out.push(c);
+                }
+                None if c == '#' => {
+                    flush(&mut token, &mut out);
+                    comment = true;
+                    out.push(c);
+                }
+                None if c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E') => {
+                    token.push(c)
+                }
+                None => {
+                    flush(&mut token, &mut out);
+                    out.push(c);
+                }
+            }
+        }
+        flush(&mut token, &mut out);
+    }
+    out
+}
+
+#[cfg(test)]
+mod compact_tests {
+    use super::compact_floats;
+
+    #[test]
+    fn long_floats_are_written_in_exponent_form_and_read_back_the_same() {
+        let big = 4.98364872499919e149_f64;
+        let tiny = 4.6525588895730435e-272_f64;
+        #[derive(serde::Serialize, serde::Deserialize, PartialEq, Debug)]
+        struct T {
+            a: f64,
+            b: f64,
+            c: f64,
+            s: String,
+        }
+        let t = T {
+            a: big,
+            b: tiny,
+            c: 0.25,
+            s: "0.000000000000000000000000001".into(),
+        };
+        let text = toml::to_string(&t).unwrap();
+        assert!(text.len() > 300, "{text}");
+        let short = compact_floats(&text);
+        assert!(short.len() < 120, "{short}");
+        assert!(short.contains("c = 0.25"));
+        let back: T = toml::from_str(&short).unwrap();
+        assert_eq!(back, t);
+    }
+}

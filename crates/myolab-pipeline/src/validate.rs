@@ -447,7 +447,9 @@ pub fn fitted_toml(fitted: &Fitted, plan_path: &Path) -> String {
         "# Written by `myolab fit {}`. [model] and length_offset_mm can be loaded with\n# `myolab validate PLAN --model THIS_FILE`; [fit] is the report.\n",
         plan_path.display()
     );
-    s.push_str(&toml::to_string(&file).expect("a fitted file serialises"));
+    s.push_str(&crate::text::compact_floats(
+        &toml::to_string(&file).expect("a fitted file serialises"),
+    ));
     s
 }
 

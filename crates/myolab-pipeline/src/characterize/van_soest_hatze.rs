@@ -727,6 +727,8 @@ pub fn muscle_file_text(c: &Characterization, header: &str) -> String {
         },
     };
     let mut s: String = header.lines().map(|l| format!("# {l}\n")).collect();
-    s.push_str(&toml::to_string(&f).expect("a muscle file serialises"));
+    s.push_str(&crate::text::compact_floats(
+        &toml::to_string(&f).expect("a muscle file serialises"),
+    ));
     s
 }
