@@ -123,8 +123,10 @@ enum Command {
         /// cat_soleus for two_element, stick_insect_A for four_element; `myolab models`).
         #[arg(long)]
         preset: Option<String>,
-        /// Model kind: two_element, or four_element (Blümel et al.'s, massless; lengths in
-        /// absolute mm, forces in mN).
+        /// Model kind: two_element, four_element (Blümel et al.'s, massless; lengths in
+        /// absolute mm, forces in mN), or van_soest_hatze (van Soest & Bobbert with Hatze's
+        /// calcium dynamics, SI units; its ten estimated parameters fitted, absolute force
+        /// compared; no --preset, --activation or --integrator).
         #[arg(long, default_value = "two_element")]
         model: String,
         /// Activation dynamics from the stimulus: first_order or low_pass.

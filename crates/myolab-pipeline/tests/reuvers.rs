@@ -91,59 +91,76 @@ fn the_lab_files_need_one_choice_and_every_protocol_is_recognised() {
     }
 }
 
-#[test]
-fn the_labs_model_predicts_every_recording_as_its_authors_and_reproduces_their_table() {
+/// Every recording of one folder (`QR`, `SR`, `ISOM`, `SSC`) predicted with the authors'
+/// improved-method estimates: each within 0.1 % of F_max (RMS over the recording) of the
+/// authors' own simulation, and the folder's mean `rmse_percent_fmax` (of 15.51 N, over the
+/// accuracy paper's windows) equal to their published figure `table` to its digits.
+fn predicts_as_its_authors(folder: &str, table: f64, count: usize) {
     let Some(dir) = shared() else { return };
     let tmp = tempfile::tempdir().unwrap();
     let m = AnyMuscle::load(&muscle_file(&dir, tmp.path())).unwrap();
     let fmax = m.fmax_n();
-    // the accuracy paper's table (improved method): mean % of F_max per experiment kind
-    let published = [("QR", 3.3), ("SR", 2.8), ("ISOM", 5.4), ("SSC", 5.4)];
-    let mut total = 0;
-    for (folder, table) in published {
-        let mut scores = Vec::new();
-        for f in files(&dir.join("recordings").join(folder)) {
-            let r = muscle::read(&f, &force_map()).unwrap();
-            let p = muscle::predict_any(&m, &r, Some(15.51)).unwrap();
-            let name = f
-                .file_name()
-                .unwrap()
-                .to_str()
-                .unwrap()
-                .replace("_OR", "_IM");
-            let theirs = csv_column(
-                &dir.join("authors-model/simulations")
-                    .join(folder)
-                    .join(name),
-                3,
-            );
-            let rms = (p
-                .predicted_force_n
-                .iter()
-                .zip(&theirs)
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                / theirs.len() as f64)
-                .sqrt();
-            assert!(
-                rms < 1e-3 * fmax,
-                "{}: {rms} N from the authors' Fsee",
-                f.display()
-            );
-            scores.push(p.lab.unwrap().rmse_percent_fmax);
-            total += 1;
-        }
-        let mean = scores.iter().sum::<f64>() / scores.len() as f64;
-        eprintln!(
-            "{folder}: {} recordings, {mean:.2} % of F_max (published {table})",
-            scores.len()
+    let mut scores = Vec::new();
+    for f in files(&dir.join("recordings").join(folder)) {
+        let r = muscle::read(&f, &force_map()).unwrap();
+        let p = muscle::predict_any(&m, &r, Some(15.51)).unwrap();
+        let name = f
+            .file_name()
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .replace("_OR", "_IM");
+        let theirs = csv_column(
+            &dir.join("authors-model/simulations")
+                .join(folder)
+                .join(name),
+            3,
         );
+        let rms = (p
+            .predicted_force_n
+            .iter()
+            .zip(&theirs)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            / theirs.len() as f64)
+            .sqrt();
         assert!(
-            (mean - table).abs() < 0.051,
-            "{folder}: {mean} against {table}"
+            rms < 1e-3 * fmax,
+            "{}: {rms} N from the authors' Fsee",
+            f.display()
         );
+        scores.push(p.lab.unwrap().rmse_percent_fmax);
     }
-    assert_eq!(total, 88);
+    assert_eq!(scores.len(), count);
+    let mean = scores.iter().sum::<f64>() / scores.len() as f64;
+    eprintln!(
+        "{folder}: {} recordings, {mean:.2} % of F_max (published {table})",
+        scores.len()
+    );
+    assert!(
+        (mean - table).abs() < 0.051,
+        "{folder}: {mean} against {table}"
+    );
+}
+
+#[test]
+fn the_labs_model_predicts_the_quick_releases_as_its_authors() {
+    predicts_as_its_authors("QR", 3.3, 11);
+}
+
+#[test]
+fn the_labs_model_predicts_the_step_ramps_as_its_authors() {
+    predicts_as_its_authors("SR", 2.8, 11);
+}
+
+#[test]
+fn the_labs_model_predicts_the_isometric_trials_as_its_authors() {
+    predicts_as_its_authors("ISOM", 5.4, 12);
+}
+
+#[test]
+fn the_labs_model_predicts_the_stretch_shortening_cycles_as_its_authors() {
+    predicts_as_its_authors("SSC", 5.4, 54);
 }
 
 #[test]
