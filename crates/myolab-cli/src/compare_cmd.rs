@@ -9,6 +9,16 @@ use myolab_pipeline::compare::compare;
 use myolab_pipeline::validate::file_stem;
 use std::path::{Path, PathBuf};
 
+/// Begin the `--out` folder of a comparison with its three tables (JSON, CSV, Markdown); the
+/// caller adds what else it writes and commits it.
+fn write_tables(dir: &Path, json: &str, csv: &str, markdown: &str) -> Result<StagedDir> {
+    let staged = StagedDir::begin(dir, "compare")?;
+    write_string_atomic(&staged.path().join("compare.json"), json)?;
+    write_string_atomic(&staged.path().join("compare.csv"), csv)?;
+    write_string_atomic(&staged.path().join("compare.md"), markdown)?;
+    Ok(staged)
+}
+
 pub fn compare_cmd(plans: &[PathBuf], out: Option<&Path>, json: bool) -> Result<()> {
     Outputs::new()
         .reads_all("plan", plans)
@@ -19,13 +29,12 @@ pub fn compare_cmd(plans: &[PathBuf], out: Option<&Path>, json: bool) -> Result<
         eprintln!("warning: {w}");
     }
     if let Some(dir) = out {
-        let staged = StagedDir::begin(dir, "compare")?;
-        write_string_atomic(
-            &staged.path().join("compare.json"),
+        let staged = write_tables(
+            dir,
             &serde_json::to_string_pretty(&c)?,
+            &c.csv(),
+            &c.markdown(),
         )?;
-        write_string_atomic(&staged.path().join("compare.csv"), &c.csv())?;
-        write_string_atomic(&staged.path().join("compare.md"), &c.markdown())?;
         for (i, t) in c.trials.iter().enumerate() {
             write_string_atomic(
                 &staged.path().join(format!("{}.svg", file_stem(t))),
@@ -78,14 +87,13 @@ pub fn compare_muscles_cmd(
         eprintln!("warning: {w}");
     }
     if let Some(dir) = out {
-        let staged = StagedDir::begin(dir, "compare")?;
-        write_string_atomic(
-            &staged.path().join("compare.json"),
+        write_tables(
+            dir,
             &serde_json::to_string_pretty(&c)?,
-        )?;
-        write_string_atomic(&staged.path().join("compare.csv"), &c.csv())?;
-        write_string_atomic(&staged.path().join("compare.md"), &c.markdown())?;
-        staged.commit()?;
+            &c.csv(),
+            &c.markdown(),
+        )?
+        .commit()?;
     }
     if json {
         println!("{}", serde_json::to_string_pretty(&c)?);
