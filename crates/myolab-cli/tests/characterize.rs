@@ -586,4 +586,26 @@ fn predict_runs_a_labs_model_file_and_scores_it_on_the_labs_scale() {
         .next()
         .unwrap()
         .ends_with(",measured_force_N,predicted_force_N"));
+    // compare on muscle files: the same file twice gives the same column twice, on one scale
+    let cmp_out = dir.path().join("cmp");
+    let c = run_json([
+        "compare".as_ref(),
+        muscle.as_os_str(),
+        muscle.as_os_str(),
+        "--recordings".as_ref(),
+        shared.as_os_str(),
+        "--column".as_ref(),
+        "force=fGM [N]".as_ref(),
+        "--fmax-n".as_ref(),
+        "15.51".as_ref(),
+        "--out".as_ref(),
+        cmp_out.as_os_str(),
+        "--json".as_ref(),
+    ]);
+    let row = &c["recordings"][0]["rmse_percent_fmax"];
+    assert_eq!(row[0], row[1]);
+    assert!((row[0].as_f64().unwrap() - e).abs() < 1e-12);
+    for f in ["compare.json", "compare.csv", "compare.md"] {
+        assert!(cmp_out.join(f).is_file(), "{f}");
+    }
 }
