@@ -369,7 +369,7 @@ def characterize(
 ) -> Dict[str, Any]:
     """Characterize a muscle from its own recordings, as ``myolab characterize``
     (docs/characterize.md): each recording recognised (twitch, tetanus, work loop, ramp,
-    passive, isotonic: fitted against its servo lever), the ``model`` (``"two_element"``, or ``"four_element"``: Blümel et al.'s, massless)
+    passive, isotonic: fitted against its servo lever), the ``model`` (``"two_element"``, ``"four_element"``: Blümel et al.'s, massless, or ``"van_soest_hatze"``: a lab's van Soest & Bobbert model with Hatze's calcium dynamics, whose result is the report of ``characterize --model van_soest_hatze --json``)
     and the stimulus-driven ``activation`` (``"first_order"`` or ``"low_pass"``) fitted in
     stages, then jointly. ``preset`` defaults to the model's (``cat_soleus``,
     ``stick_insect_A``; ``--preset``; ``models()`` lists the others, e.g.

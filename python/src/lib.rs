@@ -509,12 +509,36 @@ fn characterize(
     model: &str,
 ) -> PyResult<(String, String, Vec<String>)> {
     use myolab_pipeline::characterize::{characterize, Dynamics, ModelKind, Options};
+    let map = column_map(options_json)?;
+    if model == myolab_pipeline::van_soest_hatze::KIND {
+        // the lab's model: its own activation and integration, no preset
+        if preset.is_some() || activation != "first_order" || integrator != "rk4" {
+            return Err(input_error(
+                "model `van_soest_hatze` has its own activation, integration and no preset: leave out preset, activation and integrator",
+            ));
+        }
+        use myolab_pipeline::characterize::van_soest_hatze as vsh;
+        let c = py
+            .allow_threads(|| -> myolab_pipeline::Result<_> {
+                let recs = myolab_pipeline::muscle::read_all(&recordings, &map)?;
+                vsh::characterize(&recs, &given, length_offset_mm.unwrap_or(0.0), Some(|s| eprintln!("{s}")))
+            })
+            .map_err(input_error)?;
+        if !c.problems.is_empty() && !accept_poor_fit {
+            return Err(input_error(format!(
+                "the fit cannot be trusted: {}; nothing written (to accept it: accept_poor_fit=True)",
+                c.problems.join("; ")
+            )));
+        }
+        let header = format!("myolab characterize --model van_soest_hatze: {} recording(s)", recordings.len());
+        let text = myolab_pipeline::muscle::with_reader(vsh::muscle_file_text(&c, &header), &map);
+        return Ok((to_json(&c)?, text, Vec::new()));
+    }
     let model = ModelKind::parse(model).ok_or_else(|| {
         input_error(format!(
-            "model `{model}`: expected two_element or four_element"
+            "model `{model}`: expected two_element, four_element or van_soest_hatze"
         ))
     })?;
-    let map = column_map(options_json)?;
     let dynamics = Dynamics::parse(activation).ok_or_else(|| {
         input_error(format!(
             "activation `{activation}`: expected first_order or low_pass"

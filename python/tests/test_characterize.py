@@ -83,10 +83,36 @@ def test_given_values_equal_the_cli_and_bad_ones_raise(tmp_path):
 
 def test_the_model_is_chosen_by_name_and_a_wrong_one_raises():
     passive = EX + "herzog/f49.toml"
-    with pytest.raises(myolab.InputError, match="model `five_element`: expected two_element or four_element"):
+    with pytest.raises(myolab.InputError, match="model `five_element`: expected two_element, four_element or van_soest_hatze"):
         myolab.characterize(passive, model="five_element")
     # the four-element model's presets are the stick insect's, and its parameters its own
     with pytest.raises(myolab.InputError, match="unknown preset `cat_soleus` for four_element_massless"):
         myolab.characterize(passive, model="four_element", preset="cat_soleus")
     with pytest.raises(myolab.InputError, match="the four_element_massless model's: f_max_mn"):
         myolab.characterize(passive, model="four_element", given={"l_opt_mm": 38.0})
+
+
+RAT = "../shared/data/reuvers-2025-rat-gm/recordings/"
+
+
+@pytest.mark.skipif(not __import__("os").path.isdir(RAT), reason="../shared/data/reuvers-2025-rat-gm is absent")
+def test_the_labs_model_predicts_as_the_cli_and_characterizes_from_the_labs_files():
+    muscle = "examples/van-soest-hatze/rat1-IM.toml"
+    ssc = RAT + "SSC/GMe1_SSC_PA01_1_OR.csv"
+    cli = cli_json("predict", muscle, ssc, "--column", "force=fGM [N]", "--fmax-n", "15.51")
+    py = myolab.predict(muscle, ssc, columns={"force": "fGM [N]"}, fmax_n=15.51)
+    trace = py["recordings"][0].pop("trace")
+    assert py == cli
+    r = cli["recordings"][0]
+    assert r["kind"] == "work_loop" and abs(r["rmse_percent_fmax"] - 7.05) < 0.01
+    assert set(trace) >= {"measured_force_N", "predicted_force_N"}
+    with pytest.raises(myolab.InputError, match="fmax_n"):
+        myolab.predict(muscle, ssc, columns={"force": "fGM [N]"}, fmax_n=-1.0)
+    # the lab's model characterized from three of its recordings: a report and a muscle file
+    # that predict loads (its reader options kept)
+    c = myolab.characterize(
+        [RAT + "ISOM/GMe1_ISOM05_OR.csv", RAT + "QR/GMe1_QR05_OR.csv", RAT + "SR/GMe1_SR05_OR.csv"],
+        model="van_soest_hatze", columns={"force": "fGM [N]"}, accept_poor_fit=True,
+    )
+    assert c["stages"] and "fmax" in c["parameters"]
+    assert '[recordings.columns]' in c["toml"] and 'force = "fGM [N]"' in c["toml"]

@@ -427,7 +427,7 @@ fn a_four_element_muscle_is_characterized_and_predicted_and_refused_where_it_doe
     for (bad, says) in [
         (
             &["--model", "five_element"][..],
-            "--model five_element: expected two_element or four_element",
+            "--model five_element: expected two_element, four_element or van_soest_hatze",
         ),
         (
             &["--model", "four_element", "--preset", "cat_soleus"][..],

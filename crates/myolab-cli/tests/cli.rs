@@ -142,6 +142,7 @@ fn models_lists_the_seed_and_peer_models_with_sources() {
             "two_element_enhanced",
             "four_element",
             "four_element_massless",
+            "van_soest_hatze",
             "stimulus_activation",
             "Thelen2003Muscle",
             "Millard2012EquilibriumMuscle",
@@ -149,7 +150,12 @@ fn models_lists_the_seed_and_peer_models_with_sources() {
         ]
     );
     // OpenSim's defaults, as its Python package reports them (Thelen's τ_deact is 0.05 s)
-    let thelen = &v.as_array().unwrap()[6]["parameters"];
+    let thelen = &v
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["kind"] == "Thelen2003Muscle")
+        .unwrap()["parameters"];
     let tau = thelen
         .as_array()
         .unwrap()

@@ -113,11 +113,9 @@ mod tests {
         assert_eq!(parse_unit("uN").unwrap().canonical, "mN");
         assert!(parse_unit("furlong").is_none());
         assert!(parse_unit("MN").is_none());
-        let empty = parse_unit(" ").unwrap();
-        assert_eq!(
-            (empty.quantity, empty.factor),
-            (Quantity::Dimensionless, 1.0)
-        );
+        // an empty unit is the reader's to interpret (a CSV's `STIM [ ]` is unit-less, a
+        // `.ddf` channel without one an unused input)
+        assert!(parse_unit(" ").is_none());
         assert_eq!(
             split_name_unit("STIM [ ]"),
             ("STIM".into(), Some("".into()))

@@ -522,6 +522,11 @@ struct Described {
     invert_position: bool,
     #[serde(default)]
     stimulus: Option<StimulusTrain>,
+    /// What the recording is, where the recognition from its signals should not decide
+    /// (`isometric`, `passive`, `twitch`, `tetanus`, `work_loop`, `ramp`, `quick_release`,
+    /// `isotonic`; `isometric` is a twitch or a tetanus by its stimuli).
+    #[serde(default)]
+    kind: Option<String>,
 }
 
 /// `[stimulus]` of a recording description: stimuli at `start_s + k/rate_hz` for every
@@ -594,6 +599,50 @@ pub fn read(path: &Path, map: &ColumnMap) -> Result<MuscleRecording> {
         ),
     };
     let mut r = read_data(&data, &own, stimuli)?;
+    if let Some(k) = &d.kind {
+        let kind = match k.as_str() {
+            "isometric" if r.stimuli_s.len() == 1 => Kind::Twitch,
+            "isometric" => Kind::Tetanus,
+            other => serde_json::from_value(serde_json::Value::String(other.into())).map_err(|_| {
+                crate::text::locate(
+                    path,
+                    &text,
+                    crate::ConfigError::new(
+                        "",
+                        "kind",
+                        format!("unknown kind `{other}` (isometric, passive, twitch, tetanus, work_loop, ramp, quick_release, isotonic)"),
+                    )
+                    .into(),
+                )
+            })?,
+        };
+        if kind == Kind::Isotonic && r.lever.is_none() {
+            return Err(crate::text::locate(
+                path,
+                &text,
+                crate::ConfigError::new(
+                    "",
+                    "kind",
+                    "`isotonic`, but the recording shows no afterloaded lever (a force that holds one level away from the resting length): its set length and threshold cannot be read",
+                )
+                .into(),
+            ));
+        }
+        if kind != Kind::Isotonic {
+            r.lever = None;
+        }
+        if kind != r.kind {
+            r.warnings.insert(
+                0,
+                format!(
+                    "recognised as `{}`, taken as `{}` as the description says",
+                    r.kind.as_str(),
+                    kind.as_str()
+                ),
+            );
+        }
+        r.kind = kind;
+    }
     r.path = path.to_path_buf();
     r.warnings
         .insert(0, format!("data from {}", data.display()));
@@ -1345,6 +1394,50 @@ fn finish(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_description_says_what_a_recording_is_where_recognition_should_not_decide() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut csv = String::from("time_s,length_mm,force_N,stimulus\n");
+        for k in 0..400 {
+            let stim = u8::from(k >= 100 && k < 300 && k % 10 == 0);
+            csv.push_str(&format!(
+                "{},{},{},{stim}\n",
+                k as f64 * 1e-3,
+                10.0,
+                if k > 100 { 1.0 } else { 0.0 }
+            ));
+        }
+        std::fs::write(dir.path().join("t.csv"), csv).unwrap();
+        let desc = |kind: &str| {
+            let p = dir.path().join("t.toml");
+            std::fs::write(&p, format!("file = \"t.csv\"\nkind = \"{kind}\"\n")).unwrap();
+            p
+        };
+        let plain = read(&dir.path().join("t.csv"), &ColumnMap::default()).unwrap();
+        assert_eq!(plain.kind, Kind::Tetanus);
+        let r = read(&desc("ramp"), &ColumnMap::default()).unwrap();
+        assert_eq!(r.kind, Kind::Ramp);
+        assert!(
+            r.warnings[0].contains("taken as `ramp`"),
+            "{:?}",
+            r.warnings
+        );
+        assert_eq!(
+            read(&desc("isometric"), &ColumnMap::default())
+                .unwrap()
+                .kind,
+            Kind::Tetanus
+        );
+        let e = read(&desc("sprint"), &ColumnMap::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("t.toml:2") && e.contains("sprint"), "{e}");
+        let e = read(&desc("isotonic"), &ColumnMap::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no afterloaded lever"), "{e}");
+    }
+
     use super::*;
 
     #[test]
