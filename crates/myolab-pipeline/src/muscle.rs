@@ -1418,7 +1418,7 @@ mod tests {
         let r = read(&desc("ramp"), &ColumnMap::default()).unwrap();
         assert_eq!(r.kind, Kind::Ramp);
         assert!(
-            r.warnings[0].contains("taken as `ramp`"),
+            r.warnings.iter().any(|w| w.contains("taken as `ramp`")),
             "{:?}",
             r.warnings
         );
