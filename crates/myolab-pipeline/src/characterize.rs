@@ -795,7 +795,7 @@ fn characterize_as<F: Family>(
             }
         }
         freed.extend(free.iter().cloned());
-        tell(opts, name, rs.len(), free.len());
+        let clock = tell(opts, name, rs.len(), free.len());
         let (fitted, problem) = if free.iter().any(|f| f.0 == "pulse_width_s") {
             // the twitch's and tetanus's fusion trade the active-state width against τ_act and
             // F_max: the cost has more than one valley, so start from three widths
@@ -826,6 +826,7 @@ fn characterize_as<F: Family>(
         offset = fitted.length_offset_mm;
         activation = fitted.stimulus_activation;
         stages.push(stage_report(name, &rs, &free, &fitted));
+        done(opts, stages.last().expect("pushed"), clock);
         last = Some((fitted, problem));
         last_stage = (rs, free);
     }
@@ -846,7 +847,7 @@ fn characterize_as<F: Family>(
         // stage fits F_max and activation under the preset's force-velocity curve): the
         // joint fit runs from the stages' end and from the data-driven start, and keeps the
         // lower cost
-        tell(opts, "joint", rs.len(), free.len());
+        let clock = tell(opts, "joint", rs.len(), free.len());
         let staged = fit_stage::<F>(
             &params,
             offset,
@@ -867,6 +868,7 @@ fn characterize_as<F: Family>(
         offset = fitted.length_offset_mm;
         activation = fitted.stimulus_activation;
         stages.push(stage_report("joint", &rs, &free, &fitted));
+        done(opts, stages.last().expect("pushed"), clock);
         last = Some((fitted, problem));
         last_stage = (rs, free);
     }
@@ -1186,10 +1188,30 @@ fn try_slow_component<F: Family>(
     Ok((keep.then_some(tried), note))
 }
 
-fn tell(opts: &Options, stage: &str, recordings: usize, parameters: usize) {
+/// Say that a stage starts; returns its clock for [`done`].
+fn tell(opts: &Options, stage: &str, recordings: usize, parameters: usize) -> std::time::Instant {
     if let Some(p) = opts.progress {
         p(&format!(
             "stage {stage}: {recordings} recording(s), {parameters} free parameter(s)…"
+        ));
+    }
+    std::time::Instant::now()
+}
+
+/// Say how a stage ended: its RMSE, iterations, whether it converged, and its time.
+fn done(opts: &Options, stage: &Stage, clock: std::time::Instant) {
+    if let Some(p) = opts.progress {
+        p(&format!(
+            "stage {}: RMSE {:.4} N after {} iteration(s), {}, {:.1} s",
+            stage.name,
+            stage.rmse_n,
+            stage.iterations,
+            if stage.converged {
+                "converged"
+            } else {
+                "not converged"
+            },
+            clock.elapsed().as_secs_f64()
         ));
     }
 }
