@@ -128,26 +128,32 @@ pub struct IsotonicLever {
     pub weight_n_per_mm: f64,
 }
 
-/// The width given to each stimulus pulse where the file does not record the pulses' ends
-/// (a protocol's stimuli, a description's train), for the pulse trains (s).
+/// The width given to a lone stimulus pulse where the file does not record the pulses' ends
+/// (a protocol's stimuli, a description's train), for the pulse trains (s); pulses with
+/// neighbours are given half the median interval between them.
 pub const ASSUMED_PULSE_WIDTH_S: f64 = 1e-3;
 
 impl MuscleRecording {
-    /// The stimulus pulses as `(start, end)` (s): the recorded ends, else
-    /// [`ASSUMED_PULSE_WIDTH_S`] after each start.
+    /// The stimulus pulses as `(start, end)` (s): the recorded ends; where the file records
+    /// none, each pulse half the median interval between successive pulses wide (so that a
+    /// regular train stays one train, as a stimulator's pulses of about half the period make
+    /// it on a recorded channel), a lone pulse [`ASSUMED_PULSE_WIDTH_S`].
     pub fn pulses(&self) -> Vec<(f64, f64)> {
         if self.stimulus_ends_s.len() == self.stimuli_s.len() {
-            self.stimuli_s
+            return self
+                .stimuli_s
                 .iter()
                 .copied()
                 .zip(self.stimulus_ends_s.iter().copied())
-                .collect()
-        } else {
-            self.stimuli_s
-                .iter()
-                .map(|&t| (t, t + ASSUMED_PULSE_WIDTH_S))
-                .collect()
+                .collect();
         }
+        let intervals: Vec<f64> = self.stimuli_s.windows(2).map(|w| w[1] - w[0]).collect();
+        let width = if intervals.is_empty() {
+            ASSUMED_PULSE_WIDTH_S
+        } else {
+            0.5 * median(intervals)
+        };
+        self.stimuli_s.iter().map(|&t| (t, t + width)).collect()
     }
 
     /// The pulse trains, each from its first pulse's start to its last pulse's end, as
@@ -1394,6 +1400,37 @@ fn finish(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn pulses_without_recorded_ends_keep_a_regular_train_one_train() {
+        let rec = |stimuli: Vec<f64>| MuscleRecording {
+            path: "d.toml".into(),
+            time_s: vec![0.0, 1.0],
+            length_mm: vec![0.0; 2],
+            force_n: vec![0.0; 2],
+            stimuli_s: stimuli,
+            stimulus_ends_s: vec![],
+            baseline_n: 0.0,
+            rest_samples: 1,
+            kind: Kind::Tetanus,
+            lever: None,
+            warnings: vec![],
+        };
+        // a description's 100 Hz train, then another after a pause
+        let mut t: Vec<f64> = (0..10).map(|k| 0.1 + 0.01 * k as f64).collect();
+        t.extend((0..5).map(|k| 0.6 + 0.01 * k as f64));
+        let trains = rec(t).trains();
+        assert_eq!(trains.len(), 2, "{trains:?}");
+        assert!(
+            (trains[0].0 - 0.1).abs() < 1e-12 && (trains[0].1 - 0.195).abs() < 1e-9,
+            "{trains:?}"
+        );
+        // a lone pulse: 1 ms
+        assert_eq!(
+            rec(vec![0.3]).pulses(),
+            [(0.3, 0.3 + ASSUMED_PULSE_WIDTH_S)]
+        );
+    }
+
     #[test]
     fn a_description_says_what_a_recording_is_where_recognition_should_not_decide() {
         let dir = tempfile::tempdir().unwrap();

@@ -23,7 +23,7 @@
 //! length (linear between samples); each pulse train is one block of stimulation from its
 //! first pulse's start to its last pulse's end (a pulse's end is where the stimulus channel
 //! falls below its threshold; where a file records no ends, a protocol's or a description's
-//! stimuli, each pulse is taken as [`crate::muscle::ASSUMED_PULSE_WIDTH_S`] wide); the state starts at
+//! stimuli, each pulse is taken as half the median interval between pulses wide, a lone one as [`crate::muscle::ASSUMED_PULSE_WIDTH_S`]); the state starts at
 //! rest, γ = γ₀, the CE in force equilibrium at the first sample's length.
 
 use crate::error::{Error, Result};
