@@ -254,7 +254,12 @@ fn print_characterization(c: &Characterization, json: bool) {
     }
     println!("assumed (not determined by these recordings):");
     for a in &c.assumed {
-        println!("  {:<22} {:>12.6}  ({})", a.name, a.value, a.determined_by);
+        println!(
+            "  {:<22} {:>12}  ({})",
+            a.name,
+            crate::validate_cmd::plain_value(a.value),
+            a.determined_by
+        );
     }
     println!("per recording (force above rest; on an isotonic lever, the shortening):");
     for r in &c.recordings {

@@ -453,16 +453,39 @@ fn summary_md(v: &Validation, plan: &Plan, notes: &[String]) -> String {
 /// decimal place (`0.0119985 ± 0.0000062`, `19.9974 ± 0.0015`); six decimals when the error
 /// is not a positive number.
 pub(crate) fn value_with_se(value: f64, se: f64) -> String {
+    // a value a fit ran away with (1e24, 1e-272) in exponent form, never as 300 digits
+    let extreme = is_extreme(value);
     if !(se > 0.0 && se.is_finite()) {
-        return format!("{value:.6} ± {se}");
+        return if extreme {
+            format!("{value:.6e} ± {se}")
+        } else {
+            format!("{value:.6} ± {se}")
+        };
+    }
+    if extreme {
+        return format!("{value:.6e} ± {se:.2e}");
     }
     let decimals = (1 - se.log10().floor() as i32).clamp(0, 15) as usize;
     format!("{value:.decimals$} ± {se:.decimals$}")
 }
 
+/// Whether `value` is too large or too small to print positionally (|v| ≥ 1e6 or < 1e-4).
+fn is_extreme(value: f64) -> bool {
+    value.is_finite() && value != 0.0 && (value.abs() >= 1e6 || value.abs() < 1e-4)
+}
+
+/// A value alone, with six decimals, or in exponent form where [`is_extreme`].
+pub(crate) fn plain_value(value: f64) -> String {
+    if is_extreme(value) {
+        format!("{value:.6e}")
+    } else {
+        format!("{value:.6}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::value_with_se;
+    use super::{plain_value, value_with_se};
 
     #[test]
     fn standard_errors_keep_two_significant_digits() {
@@ -474,5 +497,15 @@ mod tests {
         assert_eq!(value_with_se(66.17, 0.11), "66.17 ± 0.11");
         assert_eq!(value_with_se(1234.6, 56.0), "1235 ± 56");
         assert_eq!(value_with_se(5.0, f64::NAN), "5.000000 ± NaN");
+        assert_eq!(
+            value_with_se(2.4076990561599e24, f64::NAN),
+            "2.407699e24 ± NaN"
+        );
+        assert_eq!(
+            value_with_se(4.65e-272, 1e-273),
+            "4.650000e-272 ± 1.00e-273"
+        );
+        assert_eq!(plain_value(27.283246), "27.283246");
+        assert_eq!(plain_value(1e149), "1.000000e149");
     }
 }
