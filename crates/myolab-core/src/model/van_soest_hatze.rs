@@ -703,7 +703,8 @@ pub struct Tolerance {
 impl Default for Tolerance {
     /// rtol 1e-7, atol 1e-9, steps of at most 1 ms: the authors' Radau used rtol 1e-6,
     /// atol 1e-9 and 1 ms; RODAS3 is third order, so it is held a decade tighter (its force
-    /// then agrees with a run at 1e-10 to about 1e-5 N on the rat recordings).
+    /// is within 1e-4 N of a run at rtol 1e-10 on an isometric tetanus, tested, and within
+    /// 2.1e-6 of F_max of the authors' simulations of the rat recordings).
     fn default() -> Self {
         Self {
             rtol: 1e-7,
