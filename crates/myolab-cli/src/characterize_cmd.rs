@@ -61,9 +61,7 @@ fn characterize_van_soest_hatze(
         println!("{}", serde_json::to_string_pretty(&c)?);
     } else {
         for (n, se) in &c.std_errors {
-            let v = serde_json::to_value(c.parameters)?[*n]
-                .as_f64()
-                .unwrap_or(f64::NAN);
+            let v = c.parameters.estimated(n).unwrap_or(f64::NAN);
             println!("{n:>8} = {v:.5e} ± {se:.2e}");
         }
         for (f, k, e) in &c.recordings {

@@ -103,6 +103,16 @@ fn role_from_name(name: &str) -> Option<Role> {
     }
 }
 
+/// A column of no known role takes one from its unit: a length unit makes it the length, a
+/// force unit the force.
+fn role_by_unit(role: Role, unit: Quantity) -> Role {
+    match (role, unit) {
+        (Role::Other, Quantity::Length) => Role::Length,
+        (Role::Other, Quantity::Force) => Role::Force,
+        (r, _) => r,
+    }
+}
+
 fn trial_of(name: &str) -> Option<String> {
     let mut chars = name.chars();
     let first = chars.next()?;
@@ -238,11 +248,7 @@ impl<R: BufRead> CsvSource<R> {
                 Role::Other if no_unit => ("?".to_string(), 1.0, Quantity::Dimensionless),
                 _ => unit_of(i, role_key)?,
             };
-            let role = match (role, q) {
-                (Role::Other, Quantity::Length) => Role::Length,
-                (Role::Other, Quantity::Force) => Role::Force,
-                (r, _) => r,
-            };
+            let role = role_by_unit(role, q);
             if unit == "?" {
                 warnings_for_add.borrow_mut().push(format!(
                     "column {} `{}` has no unit and no known role: kept as read",
@@ -317,13 +323,9 @@ impl<R: BufRead> CsvSource<R> {
                 if !named_roles.is_empty() {
                     // beside named columns, only the roles the map leaves open are filled in
                     // (by name, or by unit for a column of no known role)
-                    let by_unit = match (
-                        role,
-                        split_name_unit(name).1.as_deref().and_then(parse_unit),
-                    ) {
-                        (Role::Other, Some(u)) if u.quantity == Quantity::Length => Role::Length,
-                        (Role::Other, Some(u)) if u.quantity == Quantity::Force => Role::Force,
-                        (r, _) => r,
+                    let by_unit = match split_name_unit(name).1.as_deref().and_then(parse_unit) {
+                        Some(u) => role_by_unit(role, u.quantity),
+                        None => role,
                     };
                     if by_unit == Role::Other || named_roles.contains(&by_unit) {
                         continue;

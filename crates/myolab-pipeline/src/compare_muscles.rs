@@ -62,10 +62,7 @@ pub fn compare_muscles(
         .iter()
         .map(|m| AnyMuscle::load(m))
         .collect::<Result<_>>()?;
-    let models = muscles
-        .iter()
-        .map(|m| muscle::model_kind(m))
-        .collect::<Result<Vec<_>>>()?;
+    let models: Vec<String> = loaded.iter().map(|m| m.kind().to_string()).collect();
     let scale = fmax_n.unwrap_or_else(|| loaded[0].fmax_n());
     let recs: Vec<MuscleRecording> = muscle::read_all(recordings, map)?;
     let mut warnings: Vec<String> = recs

@@ -1264,6 +1264,14 @@ impl AnyMuscle {
         }
     }
 
+    /// The kind, as in the file's `[model] kind`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Characterized(m) => m.model.kind(),
+            Self::VanSoestHatze(_) => crate::van_soest_hatze::KIND,
+        }
+    }
+
     /// The model's maximal isometric force (N), the default scale of `rmse_percent_fmax`.
     pub fn fmax_n(&self) -> f64 {
         match self {

@@ -273,6 +273,16 @@ impl VanSoestHatze {
         (f0, a, b, b / (q * (f0 + a)))
     }
 
+    /// Where the concentric hyperbola `v = b_q·(F − qF₀)/(F + q·a_l)` is continued by its
+    /// tangent (the module's singularities): the force `F_lim` [`POLE_MARGIN`]`·q·(a_l + F₀)`
+    /// above its pole, the velocity there (m/s) and the slope `dv/dF` there (m/s per N).
+    fn pole(q: f64, f0: f64, a: f64, b: f64) -> (f64, f64, f64) {
+        let f_lim = -q * a + POLE_MARGIN * q * (a + f0);
+        let v_lim = b * (f_lim - q * f0) / (f_lim + q * a);
+        let slope = b * q * (a + f0) / (f_lim + q * a).powi(2);
+        (f_lim, v_lim, slope)
+    }
+
     /// The eccentric hyperbola's constants `(p1, p2, p3, p4)`: `F(v) = p2/(p1 + v) − p3 − p4·v`.
     fn eccentric(&self, q: f64, f0: f64, slope_con: f64) -> [f64; 4] {
         let p = &self.p;
@@ -293,20 +303,20 @@ impl VanSoestHatze {
     pub fn ce_velocity(&self, fce: f64, q: f64, lcerel: f64) -> f64 {
         let (f0, a, b, slope_con) = self.fv_at(q, lcerel);
         let qf0 = q * f0;
+        // low activation: both branches are lines (the authors' "defective" cases)
+        let linear = slope_con > self.sloplin;
         if fce <= qf0 {
-            if slope_con > self.sloplin {
+            if linear {
                 return self.sloplin * (fce - qf0);
             }
-            let f_lim = -q * a + POLE_MARGIN * q * (a + f0);
-            let hyperbola = |f: f64| b * (f - qf0) / (f + q * a);
+            let (f_lim, v_lim, slope) = Self::pole(q, f0, a, b);
             if fce >= f_lim {
-                hyperbola(fce)
+                b * (fce - qf0) / (fce + q * a)
             } else {
-                let slope = b * q * (a + f0) / (f_lim + q * a).powi(2);
-                hyperbola(f_lim) + slope * (fce - f_lim)
+                v_lim + slope * (fce - f_lim)
             }
         } else {
-            if slope_con / self.p.slopfac > self.sloplin / self.p.slopfac {
+            if linear {
                 return self.sloplin / self.p.slopfac * (fce - qf0);
             }
             let [p1, p2, p3, p4] = self.eccentric(q, f0, slope_con);
@@ -327,12 +337,10 @@ impl VanSoestHatze {
             if linear {
                 qf0 + vce / self.sloplin
             } else {
-                let f_lim = -q * a + POLE_MARGIN * q * (a + f0);
-                let v_lim = b * (f_lim - qf0) / (f_lim + q * a);
+                let (f_lim, v_lim, slope) = Self::pole(q, f0, a, b);
                 if vce >= v_lim {
                     q * (b * f0 + a * vce) / (b - vce)
                 } else {
-                    let slope = b * q * (a + f0) / (f_lim + q * a).powi(2);
                     f_lim + (vce - v_lim) / slope
                 }
             }
@@ -413,6 +421,12 @@ impl VanSoestHatze {
             return Err(SimError::BadInput {
                 field: "lmtc",
                 reason: "needs at least two samples, one length per time",
+            });
+        }
+        if let Some(k) = time_s.windows(2).position(|w| !(w[1] > w[0])) {
+            return Err(SimError::NonFinite {
+                t_s: time_s[k + 1],
+                what: "time (must increase strictly)",
             });
         }
         if let Some(k) = lmtc_m.iter().position(|l| !(l.is_finite() && *l > 0.0)) {
@@ -513,6 +527,37 @@ impl VanSoestHatzeParams {
         slopfac: 2.0,
         vfactmin: 0.1,
     };
+}
+
+impl VanSoestHatzeParams {
+    /// The parameters Reuvers & Kistemaker estimate (the others are the model's fixed shape
+    /// constants), by their file names, in one table: what `characterize` frees.
+    pub const ESTIMATED: [&'static str; 10] = [
+        "fmax", "lce_opt", "lsee0", "ksee", "lpee0", "kpee", "a", "b", "tact", "tdeact",
+    ];
+
+    /// The estimated parameter `name` of [`Self::ESTIMATED`], to read or set.
+    pub fn estimated_mut(&mut self, name: &str) -> Option<&mut f64> {
+        Some(match name {
+            "fmax" => &mut self.fmax,
+            "lce_opt" => &mut self.lce_opt,
+            "lsee0" => &mut self.lsee0,
+            "ksee" => &mut self.ksee,
+            "lpee0" => &mut self.lpee0,
+            "kpee" => &mut self.kpee,
+            "a" => &mut self.a,
+            "b" => &mut self.b,
+            "tact" => &mut self.tact,
+            "tdeact" => &mut self.tdeact,
+            _ => return None,
+        })
+    }
+
+    /// The estimated parameter `name`'s value.
+    pub fn estimated(&self, name: &str) -> Option<f64> {
+        let mut copy = *self;
+        copy.estimated_mut(name).map(|v| *v)
+    }
 }
 
 impl VanSoestHatze {
@@ -890,6 +935,23 @@ mod tests {
             m.equilibrium(0.02, p.gamma_0),
             Err(SimError::NoEquilibrium { .. })
         ));
+    }
+
+    #[test]
+    fn every_estimated_parameter_has_one_place_and_a_catalogue_row() {
+        let mut p = rat1();
+        let rows: Vec<&str> = VanSoestHatze::parameter_info()
+            .iter()
+            .map(|r| r.name)
+            .collect();
+        for (k, name) in VanSoestHatzeParams::ESTIMATED.iter().enumerate() {
+            *p.estimated_mut(name).unwrap() = k as f64 + 0.5;
+            assert!(rows.contains(name), "{name}");
+        }
+        for (k, name) in VanSoestHatzeParams::ESTIMATED.iter().enumerate() {
+            assert_eq!(p.estimated(name), Some(k as f64 + 0.5), "{name}");
+        }
+        assert!(p.estimated("w").is_none());
     }
 
     #[test]

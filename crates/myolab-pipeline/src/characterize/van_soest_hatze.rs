@@ -22,7 +22,7 @@
 //! residual, weighted by the square root of the samples it is the mean of.
 //!
 //! Starts from the data, not from another muscle's values: `fmax` 1.1 times the largest
-//! force developed in an isometric trial; the SEE stiffness from each quick release's force
+//! force developed in a stimulated recording; the SEE stiffness from each quick release's force
 //! step over its length step (`k = ΔF/ΔL = 2·√(ksee·F)` at the mean force `F`: the CE barely
 //! moves within the step); `lce_opt` from the width of the isometric trials' peak force
 //! against their length (a parabola of half-width `w·lce_opt`), else 0.3 of the length of the
@@ -43,41 +43,17 @@ use myolab_core::model::van_soest_hatze::{Tolerance, VanSoestHatze, VanSoestHatz
 use myolab_fit::{levenberg_marquardt, Bound, Fit, Options as LmOptions, Residuals};
 use serde::Serialize;
 
-/// The parameters characterize estimates, in this order.
-pub const ESTIMATED: [&str; 10] = [
-    "fmax", "lce_opt", "lsee0", "ksee", "lpee0", "kpee", "a", "b", "tact", "tdeact",
-];
+/// The parameters characterize estimates, in this order (the core's one table).
+pub const ESTIMATED: [&str; 10] = VanSoestHatzeParams::ESTIMATED;
 
 fn get(p: &VanSoestHatzeParams, name: &str) -> f64 {
-    match name {
-        "fmax" => p.fmax,
-        "lce_opt" => p.lce_opt,
-        "lsee0" => p.lsee0,
-        "ksee" => p.ksee,
-        "lpee0" => p.lpee0,
-        "kpee" => p.kpee,
-        "a" => p.a,
-        "b" => p.b,
-        "tact" => p.tact,
-        "tdeact" => p.tdeact,
-        _ => unreachable!("not an estimated parameter: {name}"),
-    }
+    p.estimated(name)
+        .unwrap_or_else(|| unreachable!("not an estimated parameter: {name}"))
 }
 
 fn set(p: &mut VanSoestHatzeParams, name: &str, v: f64) {
-    *match name {
-        "fmax" => &mut p.fmax,
-        "lce_opt" => &mut p.lce_opt,
-        "lsee0" => &mut p.lsee0,
-        "ksee" => &mut p.ksee,
-        "lpee0" => &mut p.lpee0,
-        "kpee" => &mut p.kpee,
-        "a" => &mut p.a,
-        "b" => &mut p.b,
-        "tact" => &mut p.tact,
-        "tdeact" => &mut p.tdeact,
-        _ => unreachable!("not an estimated parameter: {name}"),
-    } = v;
+    *p.estimated_mut(name)
+        .unwrap_or_else(|| unreachable!("not an estimated parameter: {name}")) = v;
 }
 
 /// One recording as the fit sees it: SI lengths, the simulated span, the compared samples.
@@ -209,15 +185,11 @@ fn start_from_data(recs: &[MuscleRecording], offset_mm: f64) -> VanSoestHatzePar
     let iso: Vec<&MuscleRecording> = recs.iter().filter(|r| r.kind.is_isometric()).collect();
     let developed =
         |r: &MuscleRecording| r.force_n.iter().fold(f64::MIN, |m, &f| m.max(f)) - r.baseline_n;
-    let peak = iso
+    // over every stimulated recording (the isometric trials among them)
+    let peak = recs
         .iter()
-        .chain(
-            recs.iter()
-                .filter(|r| !r.stimuli_s.is_empty())
-                .collect::<Vec<_>>()
-                .iter(),
-        )
-        .map(|r| developed(r))
+        .filter(|r| !r.stimuli_s.is_empty())
+        .map(developed)
         .fold(0.0_f64, f64::max);
     p.fmax = 1.1 * peak.max(1e-3);
     // SEE stiffness from the quick releases' force steps: the largest change of length within
