@@ -193,10 +193,37 @@ pub(crate) fn interpolate(times: &[f64], values: &[f64], t: f64) -> (f64, f64) {
     if t >= times[n - 1] {
         return (values[n - 1], 0.0);
     }
-    let i = times.partition_point(|&x| x <= t).min(n - 1);
+    let i = segment(times, t);
     let (t0, t1) = (times[i - 1], times[i]);
     let slope = (values[i] - values[i - 1]) / (t1 - t0);
     (values[i - 1] + slope * (t - t0), slope)
+}
+
+/// The index `i` with `times[i − 1] ≤ t < times[i]`, for `times[0] < t < times[n − 1]`
+/// (what `partition_point(|x| x <= t)` gives): guessed from the mean sampling interval and
+/// walked a few samples, which on a recording's even sampling lands in 0-1 steps, with the
+/// binary search where the walk is longer. The binary search took a quarter of the time of
+/// characterizing rat 1's recordings (perf, 2026-12-22): RK4 asks for the length four times
+/// a step, each a search through the whole recording.
+fn segment(times: &[f64], t: f64) -> usize {
+    const WALK: usize = 8;
+    let n = times.len();
+    let span = times[n - 1] - times[0];
+    let guess = ((t - times[0]) / span * (n - 1) as f64) as usize;
+    let mut i = guess.clamp(1, n - 1);
+    for _ in 0..WALK {
+        if times[i] <= t {
+            i += 1;
+        } else if times[i - 1] > t {
+            i -= 1;
+        } else {
+            return i;
+        }
+        if i == 0 || i >= n {
+            break;
+        }
+    }
+    times.partition_point(|&x| x <= t).min(n - 1)
 }
 
 pub(crate) fn check_samples(
@@ -431,6 +458,35 @@ fn fade_weight(t: f64, duration: f64, fade: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The guessed-and-walked segment is the binary search's, on even sampling with
+        /// jitter, on sampling that crowds one end, and at the samples themselves.
+        #[test]
+        fn the_segment_is_the_binary_searchs(
+            n in 2usize..400,
+            jitter in 0.0f64..0.49,
+            crowd in 1.0f64..4.0,
+            u in 0.0f64..1.0,
+            seed in 0u64..1000,
+        ) {
+            let mut x = seed;
+            let mut next = || {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (x >> 11) as f64 / (1u64 << 53) as f64
+            };
+            let times: Vec<f64> = (0..n)
+                .map(|k| ((k as f64 + 0.5 + jitter * (next() - 0.5)) / n as f64).powf(crowd))
+                .collect();
+            let (lo, hi) = (times[0], times[n - 1]);
+            for t in [lo + u * (hi - lo), times[n / 2]] {
+                if t > lo && t < hi {
+                    prop_assert_eq!(segment(&times, t), times.partition_point(|&v| v <= t).min(n - 1));
+                }
+            }
+        }
+    }
 
     fn fd(p: &LengthProgram, t: f64) -> f64 {
         let h = 1e-6;
