@@ -238,6 +238,29 @@ pub fn levenberg_marquardt<P: Residuals + ?Sized>(
     bounds: &[Bound],
     opts: Options,
 ) -> Result<Fit, FitError> {
+    levenberg_marquardt_observed(problem, initial, bounds, opts, &mut |_| {})
+}
+
+/// Where a running fit stands, told after each iteration ([`levenberg_marquardt_observed`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Iteration {
+    /// Iterations done (each one Jacobian and one or more trial steps).
+    pub iteration: usize,
+    /// The iteration limit ([`Options::max_iterations`]).
+    pub max_iterations: usize,
+    /// `√(cost / m)` at the current parameters.
+    pub rmse: f64,
+}
+
+/// [`levenberg_marquardt`], telling `observe` where it stands after each iteration (for
+/// progress reports; the fit is the same).
+pub fn levenberg_marquardt_observed<P: Residuals + ?Sized>(
+    problem: &P,
+    initial: &[f64],
+    bounds: &[Bound],
+    opts: Options,
+    observe: &mut dyn FnMut(Iteration),
+) -> Result<Fit, FitError> {
     let n = initial.len();
     let m = problem.n_residuals();
     if bounds.len() != n {
@@ -281,6 +304,13 @@ pub fn levenberg_marquardt<P: Residuals + ?Sized>(
     let mut iterations = 0;
     let mut r_try = vec![0.0; m];
     'outer: while iterations < opts.max_iterations {
+        if iterations > 0 {
+            observe(Iteration {
+                iteration: iterations,
+                max_iterations: opts.max_iterations,
+                rmse: (cost / m as f64).sqrt(),
+            });
+        }
         iterations += 1;
         let (p, dpdq) = sys.external(&q);
         let Some(jp) = sys.jacobian_p(&p, &r, opts.fd_step, opts.threads) else {

@@ -13,7 +13,7 @@ use crate::hill::{
     sampled_observed, window_inputs, Drive, FreeParameter, TraceIntegrator, TraceWindow,
     LENGTH_OFFSET,
 };
-use crate::{levenberg_marquardt, Bound, Fit, FitError, Options, Residuals};
+use crate::{Bound, Fit, FitError, Options, Residuals};
 use myolab_core::activation::{ActivationSignal, StimulusActivation};
 use myolab_core::model::{
     FourElement, FourElementMassless, FourElementParams, TwoElement, TwoElementParams,
@@ -211,9 +211,19 @@ impl<M: TraceModel> TraceFit<M> {
 
     /// Run Levenberg-Marquardt from the initial values.
     pub fn run(&self, opts: Options) -> Result<TraceFitted<M>, FitError> {
+        self.run_observed(opts, &mut |_| {})
+    }
+
+    /// [`Self::run`], telling `observe` after each iteration
+    /// ([`crate::levenberg_marquardt_observed`]).
+    pub fn run_observed(
+        &self,
+        opts: Options,
+        observe: &mut dyn FnMut(crate::Iteration),
+    ) -> Result<TraceFitted<M>, FitError> {
         let initial: Vec<f64> = self.free.iter().map(|f| f.initial).collect();
         let bounds: Vec<Bound> = self.free.iter().map(|f| f.bound).collect();
-        let fit = levenberg_marquardt(self, &initial, &bounds, opts)?;
+        let fit = crate::levenberg_marquardt_observed(self, &initial, &bounds, opts, observe)?;
         let applied = self.apply(&fit.params).map_err(FitError::Initial)?;
         let mut r = Vec::new();
         self.window_residuals(&applied, |v| r.push(v))
