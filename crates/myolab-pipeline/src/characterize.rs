@@ -9,9 +9,9 @@
 //! | stage | recordings | free parameters |
 //! |---|---|---|
 //! | passive | passive stretches (no stimulus, moving) | `pe_scale`, `pe_shape` |
-//! | activation | twitches, tetani (isometric) | `f_max_n`, activation (`tau_act_s`, `tau_deact_s` or `tau_s`, `pulse_width_s`, `emd_s`); `length_offset_mm` when the isometric recordings sit at two or more lengths |
-//! | force_length | the isometric recordings, when at three or more lengths over at least 0.2 l_opt | `fl_omega`, `f_max_n`; `fl_beta`, `fl_rho` with five or more lengths over at least 0.3 l_opt; `length_offset_mm` as above |
-//! | series_elasticity | quick releases or stretches (under stimulation, more than 0.01 l_opt within 5 ms between lengths held 45 ms before and after), with the isometric recordings | `tendon_strain_at_fmax` |
+//! | force_length | the isometric recordings, when at three or more lengths over at least 0.2 l_opt or with peaks that change by a fifth or more across them | `fl_omega`, `f_max_n`; `fl_beta`, `fl_rho` with five or more lengths over at least 0.3 l_opt; `length_offset_mm` when the isometric recordings sit at two or more lengths |
+//! | activation | twitches, tetani (isometric) | `f_max_n`, activation (`tau_act_s`, `tau_deact_s` or `tau_s`, `pulse_width_s`, `emd_s`); `length_offset_mm` as above |
+//! | series_elasticity | quick releases (as recognised, or any recording with a step under stimulation of more than 0.01 l_opt within 5 ms between lengths held 45 ms before and after), with the isometric recordings | `tendon_strain_at_fmax` |
 //! | force_velocity | work loops, ramps (stimulated, moving) | `v_max_lopt_per_s`, `fv_curvature` where one shortens under stimulation (by more than 0.01 l_opt), and `tendon_strain_at_fmax` when isometric recordings are given and no quick step is; else the lengthening branch's `fv_f_ecc`, `fv_ecc_slope_ratio` (active stretches only); with no isometric recording also the activation stage's |
 //! | joint | all | every parameter freed above |
 //! | slow_activation | the last stage's, when a tetanus is among them | the last stage's and `slow_fraction`, `tau_slow_s`; kept only when BIC falls by more than 10 with no fit problem ([`Options::slow_activation`]) |
@@ -24,20 +24,35 @@
 //! is the stick insect's), its length thresholds fractions of the CE's optimal length at full
 //! activation instead of l_opt.
 //!
+//! Each stimulated recording under length control is fitted over its part from 0.2 s before
+//! its first stimulus to 0.2 s after it has relaxed (`data::fitted_part`); its force above rest
+//! is measured over the part's rest. The start is the data's where they say something: F_max
+//! and the activation constants from the isometric trials, the length offset from their
+//! peak force against length (`data::isometric_peak_curve`), l_opt raised from the preset's
+//! where the shortest length under stimulation lies farther below that peak. The
+//! integration is checked on the recordings against a five times smaller step at the start
+//! (a larger difference than half a recording's force noise switches to the smaller step,
+//! which the muscle file keeps) and at the fitted values (a problem). Each fit reports its
+//! iterations, RMSE and a bound on the time left ([`Options::progress`]).
+//!
 //! Each stage starts from the previous one's values; the joint fit is the answer, and its
 //! standard errors and correlations are the report. Everything not freed stays at the
 //! preset's value and is listed as assumed, with the recording that would determine it. A
 //! fit with problems (a parameter the data do not determine, a pair that cannot be told
 //! apart) is refused unless accepted, as for `myolab fit`.
 
+mod data;
 mod family;
+mod integration_check;
 pub mod van_soest_hatze;
 
 use crate::error::{Error, Result};
 use crate::muscle::{Kind, Muscle, MuscleRecording};
 use crate::validate::{determined_by, FitReport};
+use data::{fitted_part, isometric_peak_curve, peak_variation, FL_PEAK_VARIATION};
 use family::Family;
 pub use family::ModelKind;
+use integration_check::{finer, integration_error, integrator_words};
 use myolab_core::activation::{StimulusActivation, StimulusDynamics};
 use myolab_core::model::{FourElementMassless, TwoElement};
 use myolab_fit::hill::{FreeParameter, TraceIntegrator, LENGTH_OFFSET};
@@ -580,6 +595,14 @@ fn distinct_lengths(lengths: &[f64], tol: f64) -> usize {
     n
 }
 
+/// The shortest and longest of the recordings' median lengths.
+fn lengths_span(rs: &[&MuscleRecording]) -> Option<(f64, f64)> {
+    let v: Vec<f64> = rs.iter().map(|r| median_length(r)).collect();
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+}
+
 fn median_length(r: &MuscleRecording) -> f64 {
     let mut v = r.length_mm.clone();
     v.sort_by(f64::total_cmp);
@@ -616,13 +639,49 @@ fn characterize_as<F: Family>(
         return Err(Error::Plan("characterize needs at least one recording"));
     }
     let started = std::time::Instant::now();
+    let whole = recs;
+    let parts: Vec<MuscleRecording> = recs.iter().map(fitted_part).collect();
+    let recs = &parts[..];
     let preset_name = opts
         .preset
         .clone()
         .unwrap_or_else(|| opts.model.default_preset().into());
     let preset = preset::<F>(&preset_name)?;
     let given = Given::check::<F>(&opts.given, &preset)?;
-    let base = given.onto::<F>(preset);
+    let mut base = given.onto::<F>(preset);
+    let isometric: Vec<&MuscleRecording> = recs.iter().filter(|r| r.kind.is_isometric()).collect();
+    // the length scale from the isometric peaks' width, where they trace a curve: the
+    // thresholds below are fractions of it, and a preset's (cat soleus's 38 mm against a
+    // rat gastrocnemius's 14 mm) left rat 1's four lengths too close for a force-length
+    // stage and its quick releases too small for a series-elasticity stage
+    let peak_curve = isometric_peak_curve(&isometric);
+    let mut notes = Vec::new();
+    let mut scale_from_data = false;
+    if let (Some(vertex), true) = (peak_curve, F::SCALES_WITH_LENGTH) {
+        // a muscle that develops force at a length has a fibre of positive length there:
+        // the fibre's optimum lies no closer to zero than the shortest length under
+        // stimulation lies below the isometric peak (the tendon's recoil aside). Only ever
+        // raised: a preset too short for a lab's ramps has no state there
+        let shortest = recs
+            .iter()
+            .filter(|r| r.lever.is_none())
+            .flat_map(|r| {
+                (0..r.time_s.len())
+                    .filter(|&i| stimulated_at(r, i))
+                    .map(|i| r.length_mm[i])
+            })
+            .fold(f64::INFINITY, f64::min);
+        let needed = (vertex - shortest) / F::length_projection(&base);
+        let scale_name = F::LENGTH_SCALE;
+        if !given.has(scale_name) && needed.is_finite() && needed > F::length_scale_mm(&base) {
+            let was = F::length_scale_mm(&base);
+            F::set_length_scale_mm(&mut base, needed);
+            scale_from_data = true;
+            notes.push(format!(
+                "started {scale_name} at {needed:.3} mm instead of the preset's {was:.3} mm: the shortest length under stimulation ({shortest:.3} mm on the recordings' scale) lies that far below the isometric peaks' ({vertex:.3} mm), and the fibre must be longer than zero there"
+            ));
+        }
+    }
     let scale = F::length_scale_mm(&base);
     let s = start(recs);
     let mut params = base;
@@ -642,11 +701,24 @@ fn characterize_as<F: Family>(
     };
     let mut activation =
         given.activation::<F>(StimulusActivation::new(dynamics, s.emd_s, s.tau_act_s)?)?;
-    let isometric: Vec<&MuscleRecording> = recs.iter().filter(|r| r.kind.is_isometric()).collect();
     let reference = isometric.first().copied().unwrap_or(&recs[0]);
+    // the peak of the isometric curve is where the fibre is at its optimum
+    // (where it lies within half the lengths' spread of them: farther, the parabola's
+    // extrapolation is no start)
+    let reference_mm = match peak_curve {
+        Some(vertex)
+            if F::SCALES_WITH_LENGTH
+                && lengths_span(&isometric).is_some_and(|(lo, hi)| {
+                    vertex > lo - 0.5 * (hi - lo) && vertex < hi + 0.5 * (hi - lo)
+                }) =>
+        {
+            vertex
+        }
+        _ => reference_length(reference),
+    };
     let mut offset = opts
         .length_offset_mm
-        .unwrap_or_else(|| F::reference_mtu_mm(&base) - reference_length(reference));
+        .unwrap_or_else(|| F::reference_mtu_mm(&base) - reference_mm);
     let mut warnings: Vec<String> = Vec::new();
     for r in recs {
         for w in &r.warnings {
@@ -661,7 +733,11 @@ fn characterize_as<F: Family>(
     // three or more lengths, over at least a fifth of l_opt, determine the force-length
     // width as well (two fix only a position on the curve)
     let distinct = distinct_lengths(&lengths, 0.02 * scale);
-    let fl_free = distinct >= 3 && spread >= 0.2 * scale;
+    // or, on the recordings' own scale, where their peaks change by a fifth or more across
+    // the lengths: rat 1's four lengths span 0.16 of the preset's l_opt, and their peaks
+    // double across them
+    let fl_free =
+        distinct >= 3 && (spread >= 0.2 * scale || peak_variation(&isometric) >= FL_PEAK_VARIATION);
     // five or more over at least 0.3 l_opt determine the curve's shape too: Otten's
     // exponents β (its skew, how the ascending limb differs from the descending) and ρ (its
     // roundness), which three or four lengths leave to the width
@@ -679,6 +755,35 @@ fn characterize_as<F: Family>(
             o.max_iterations = n;
         }
         o
+    };
+    // the integration checked on the recordings at the start, against a finer step: where it
+    // is off by more than they tolerate, the finer step is used (and kept in the muscle file)
+    let mut integrator = opts.integrator;
+    let all_recs: Vec<&MuscleRecording> = recs.iter().collect();
+    if let Ok(model) = F::build(params) {
+        let model: crate::muscle::Model = model.into();
+        if let Some((file, diff, tolerated)) =
+            integration_error(&model, offset, &activation, &all_recs, integrator)
+        {
+            let finer = finer(integrator);
+            let say = format!(
+                "{} is off by {diff:.3e} N RMS against {} on {file} at the start (it tolerates {tolerated:.3e} N: half its force noise at rest, or 2 % of the model's misfit there): the fit integrates with {} instead",
+                integrator_words(integrator),
+                integrator_words(finer),
+                integrator_words(finer)
+            );
+            if let Some(p) = opts.progress {
+                p(&say);
+            }
+            notes.push(say);
+            integrator = finer;
+        }
+    }
+    let run = Run {
+        lm,
+        integrator,
+        progress: opts.progress,
+        stage: "",
     };
     let passive: Vec<&MuscleRecording> = recs
         .iter()
@@ -704,24 +809,42 @@ fn characterize_as<F: Family>(
         if offset_free {
             f.push((LENGTH_OFFSET.into(), Bound::Free));
         }
-        plan.push(("activation", isometric.clone(), f));
-        if fl_free {
-            let mut f = F::force_length(fl_shape_free);
-            f.insert(1.min(f.len()), (F::F_MAX.0.into(), Bound::Positive));
+        // the force-length curve first where the lengths determine it: it anchors the
+        // length offset and F_max, which an activation stage under the preset's curve bends
+        // to its own purposes (on rat 1 it ran its 200 iterations at 0.80 N, against 0.50 N
+        // once the width was fitted)
+        // (the two-element model's curve; the four-element model's width depends on the
+        // activation, Blümel et al.'s eq. 10, so there the activation comes first: its
+        // force-length stage from the preset's activation ran `curv_omega` to 3e12)
+        let fl_stage = fl_free.then(|| {
+            let mut fl = F::force_length(fl_shape_free);
+            fl.insert(1.min(fl.len()), (F::F_MAX.0.into(), Bound::Positive));
             if offset_free {
-                f.push((LENGTH_OFFSET.into(), Bound::Free));
+                fl.push((LENGTH_OFFSET.into(), Bound::Free));
             }
-            plan.push(("force_length", isometric.clone(), f));
+            ("force_length", isometric.clone(), fl)
+        });
+        let activation_stage = ("activation", isometric.clone(), f);
+        match fl_stage {
+            Some(fl) if F::SCALES_WITH_LENGTH => {
+                plan.push(fl);
+                plan.push(activation_stage);
+            }
+            Some(fl) => {
+                plan.push(activation_stage);
+                plan.push(fl);
+            }
+            None => plan.push(activation_stage),
         }
     }
-    // quick length steps under stimulation (releases or stretches of more than 1 % of l_opt
-    // within 5 ms, then held) load the series spring more than the fibre can follow: their
+    // quick length steps under stimulation (recordings recognised as quick releases, and
+    // releases or stretches of more than 1 % of l_opt within 5 ms, then held) load the series spring more than the fibre can follow: their
     // force steps determine its compliance
     let quick_mm = 0.01 * scale;
     let quick: Vec<&MuscleRecording> = dynamic
         .iter()
         .copied()
-        .filter(|r| quickest_step_under_stimulation(r) > quick_mm)
+        .filter(|r| r.kind == Kind::QuickRelease || quickest_step_under_stimulation(r) > quick_mm)
         .collect();
     if !quick.is_empty() {
         let mut rs = quick.clone();
@@ -805,22 +928,14 @@ fn characterize_as<F: Family>(
                 let a = activation
                     .with("pulse_width_s", w)
                     .expect("every kind has a width")?;
-                let got = fit_stage::<F>(&params, offset, &a, &rs, &free, lm, opts.integrator)?;
+                let got = fit_stage::<F>(&params, offset, &a, &rs, &free, &run.at(name))?;
                 if best.as_ref().is_none_or(|b| got.0.fit.rmse < b.0.fit.rmse) {
                     best = Some(got);
                 }
             }
             best.expect("three starts ran")
         } else {
-            fit_stage::<F>(
-                &params,
-                offset,
-                &activation,
-                &rs,
-                &free,
-                lm,
-                opts.integrator,
-            )?
+            fit_stage::<F>(&params, offset, &activation, &rs, &free, &run.at(name))?
         };
         params = *fitted.model.params();
         offset = fitted.length_offset_mm;
@@ -854,15 +969,29 @@ fn characterize_as<F: Family>(
             &activation,
             &rs,
             &free,
-            lm,
-            opts.integrator,
+            &run.at("joint (from the stages)"),
         )?;
         let (p0, o0, a0) = start_point;
-        let fresh = fit_stage::<F>(&p0, o0, &a0, &rs, &free, lm, opts.integrator)?;
-        let (fitted, problem) = if fresh.0.fit.rmse < staged.0.fit.rmse {
-            fresh
-        } else {
-            staged
+        let fresh = fit_stage::<F>(
+            &p0,
+            o0,
+            &a0,
+            &rs,
+            &free,
+            &run.at("joint (from the data's start)"),
+        );
+        let (fitted, problem) = match fresh {
+            Ok(fresh) if fresh.0.fit.rmse < staged.0.fit.rmse => fresh,
+            Ok(_) => staged,
+            // the data's start can put a recording where the model has no state (rat 1's
+            // shortest ramp below its tendon's slack at the start's offset): the stages'
+            // end is the answer then
+            Err(e) => {
+                notes.push(format!(
+                    "the joint fit from the data's start did not run ({e}): the joint fit from the stages' end is the answer"
+                ));
+                staged
+            }
         };
         params = *fitted.model.params();
         offset = fitted.length_offset_mm;
@@ -872,7 +1001,6 @@ fn characterize_as<F: Family>(
         last = Some((fitted, problem));
         last_stage = (rs, free);
     }
-    let mut notes = Vec::new();
     if !opts.slow_activation {
         notes.push("slow activation component not tested (switched off)".into());
     } else if recs.iter().any(|r| r.kind == Kind::Tetanus) {
@@ -888,7 +1016,7 @@ fn characterize_as<F: Family>(
             (&params, offset, &activation),
             rs,
             free,
-            (lm, opts.integrator),
+            &run.at("slow_activation"),
             current,
         )?;
         notes.push(note);
@@ -920,11 +1048,27 @@ fn characterize_as<F: Family>(
         model: F::build(params)?.into(),
         length_offset_mm: offset,
         activation,
-        integrator: opts.integrator,
+        integrator,
     };
+    let integration_problem = integration_error(
+        &muscle.model,
+        offset,
+        &muscle.activation,
+        &all_recs,
+        integrator,
+    )
+    .map(|(file, diff, tolerated)| crate::validate::FitProblem {
+        parameter: None,
+        problem: format!(
+            "at the fitted values {} is off by {diff:.3e} N RMS against {} on {file} (it tolerates {tolerated:.3e} N: half its force noise at rest, or 2 % of the model's misfit there): the fit's forces are the integration's, not the model's; try a smaller step",
+            integrator_words(integrator),
+            integrator_words(finer(integrator))
+        ),
+        determined_by: None,
+    });
     let report = FitReport::of_trace(&problem, &fitted, started.elapsed().as_secs_f64());
     let mut recordings: Vec<RecordingFit> = Vec::new();
-    for r in recs {
+    for r in whole {
         let p = crate::muscle::predict(&muscle, r)?;
         recordings.push(RecordingFit {
             file: p.file,
@@ -944,16 +1088,21 @@ fn characterize_as<F: Family>(
         .zip(&fitted.fit.params)
         .map(|(p, v)| (p.name.as_str(), p.initial, *v))
         .collect();
-    report
-        .problems
-        .extend(honesty_problems(recs, &recordings, &moved));
+    let (honesty, misfits) = honesty_problems(whole, &recordings, &moved);
+    report.problems.extend(honesty);
+    warnings.extend(misfits);
+    report.problems.extend(integration_problem);
     let mut assumed = Vec::new();
     for &name in F::REPORTED {
         if !report.estimates.iter().any(|e| e.name == name) && !given.has(name) {
             assumed.push(Assumed {
                 name: name.into(),
                 value: F::get(&params, name).expect("one of the model's names"),
-                determined_by: determined_by(name),
+                determined_by: if scale_from_data && name == F::LENGTH_SCALE {
+                    "the preset's, raised so that the fibre stays longer than zero at the shortest length under stimulation (a start, not fitted)"
+                } else {
+                    determined_by(name)
+                },
             });
         }
     }
@@ -1004,39 +1153,71 @@ const POOR_PERCENT_RMS: f64 = 30.0;
 /// reproduced far worse than its noise allows.
 const NOISE_MULTIPLE: f64 = 5.0;
 
-/// What the fit's own statistics do not say (issue 31): a recording of the fit reproduced far
-/// worse than its noise allows (RMSE above [`NOISE_MULTIPLE`] times its force noise at rest
-/// and percent RMS above [`POOR_PERCENT_RMS`]), and, with one, a joint fit that ended where
-/// it started (all its free parameters but one within 0.1 % of their starts: a fit that could
+/// What the fit's own statistics do not say (issue 31): recordings of the fit reproduced far
+/// worse than their noise allows (RMSE above [`NOISE_MULTIPLE`] times the force noise at
+/// rest and percent RMS above [`POOR_PERCENT_RMS`]), pooled over the recordings compared on
+/// force; where the pool is, each such recording is a problem (a single work loop at 74.6 %:
+/// the fit did not find the muscle), and where the pool is not, each is a warning (rat 1's
+/// two-element fit reproduces its 34 recordings together at about 10 % and its two weakest,
+/// a 4-pulse train at the shortest length and the shortest release, at 50-170 %: the model's
+/// misfit of a recording, which refusing the muscle for would refuse every real one); and,
+/// with a problem of the pool, a joint fit that ended where it started (all its free parameters but one within 0.1 % of their starts: a fit that could
 /// not move, whose standard errors are then those of a point it never left).
 fn honesty_problems(
     recs: &[MuscleRecording],
     fits: &[RecordingFit],
     moved: &[(&str, f64, f64)],
-) -> Vec<crate::validate::FitProblem> {
-    let mut out = Vec::new();
-    let mut poor = 0;
+) -> (Vec<crate::validate::FitProblem>, Vec<String>) {
+    let mut poor: Vec<String> = Vec::new();
+    // pooled over the recordings compared on force: squared error, squared signal, noise
+    let (mut sse, mut signal, mut noise2, mut samples) = (0.0, 0.0, 0.0, 0.0);
     for (r, f) in recs.iter().zip(fits) {
+        if f.compared != "force_n" {
+            continue;
+        }
         let rest = &r.force_n[..r.rest_samples.clamp(2, r.force_n.len())];
         let noise = crate::muscle::sample_noise(rest).max(1e-9);
-        if f.compared == "force_n"
-            && f.rmse_n > NOISE_MULTIPLE * noise
-            && f.percent_rms > POOR_PERCENT_RMS
-        {
-            poor += 1;
-            out.push(crate::validate::FitProblem {
-                parameter: None,
-                problem: format!(
-                    "{} ({}) is reproduced at {:.1} % RMS (100 % is predicting no force), {:.0} times its force noise at rest: the fit did not find this muscle",
-                    f.file,
-                    f.kind.as_str(),
-                    f.percent_rms,
-                    f.rmse_n / noise
-                ),
-                determined_by: None,
-            });
+        let n = f.samples as f64;
+        sse += n * f.rmse_n * f.rmse_n;
+        if f.percent_rms > 0.0 {
+            signal += n * (100.0 * f.rmse_n / f.percent_rms).powi(2);
+        }
+        noise2 += n * noise * noise;
+        samples += n;
+        if f.rmse_n > NOISE_MULTIPLE * noise && f.percent_rms > POOR_PERCENT_RMS {
+            poor.push(format!(
+                "{} ({}) is reproduced at {:.1} % RMS (100 % is predicting no force), {:.0} times its force noise at rest",
+                f.file,
+                f.kind.as_str(),
+                f.percent_rms,
+                f.rmse_n / noise
+            ));
         }
     }
+    let pooled_percent = if signal > 0.0 {
+        100.0 * (sse / signal).sqrt()
+    } else {
+        0.0
+    };
+    let pooled_poor = samples > 0.0
+        && pooled_percent > POOR_PERCENT_RMS
+        && (sse / samples).sqrt() > NOISE_MULTIPLE * (noise2 / samples).sqrt();
+    let mut out = Vec::new();
+    let mut warnings = Vec::new();
+    for p in &poor {
+        if pooled_poor {
+            out.push(crate::validate::FitProblem {
+                parameter: None,
+                problem: format!("{p}: the fit did not find this muscle"),
+                determined_by: None,
+            });
+        } else {
+            warnings.push(format!(
+                "{p}, while the fit reproduces its recordings together at {pooled_percent:.1} % RMS: the model's misfit of this recording, not a fit that failed (not refused)"
+            ));
+        }
+    }
+    let poor = if pooled_poor { poor.len() } else { 0 };
     let n = moved.len();
     let stuck: Vec<&str> = moved
         .iter()
@@ -1054,7 +1235,7 @@ fn honesty_problems(
             determined_by: None,
         });
     }
-    out
+    (out, warnings)
 }
 
 #[cfg(test)]
@@ -1103,8 +1284,9 @@ mod honesty_tests {
             ("v_max_lopt_per_s", 5.0, 5.000_01),
             ("tau_act_s", 0.01, 0.01),
         ];
-        let p = honesty_problems(&r, &[fit(0.5, 74.6)], &stuck);
+        let (p, w) = honesty_problems(&r, &[fit(0.5, 74.6)], &stuck);
         assert_eq!(p.len(), 2, "{p:?}");
+        assert!(w.is_empty());
         assert!(p[0].problem.contains("74.6 % RMS"), "{}", p[0].problem);
         assert!(
             p[1].problem.contains("ended where it started: 2 of its 3"),
@@ -1117,10 +1299,23 @@ mod honesty_tests {
             ("v_max_lopt_per_s", 5.0, 6.0),
             ("tau_act_s", 0.01, 0.02),
         ];
-        assert_eq!(honesty_problems(&r, &[fit(0.5, 74.6)], &moving).len(), 1);
+        assert_eq!(honesty_problems(&r, &[fit(0.5, 74.6)], &moving).0.len(), 1);
         // at the noise, or a model misfit of a real muscle (18 %): no problem of this kind
-        assert!(honesty_problems(&r, &[fit(0.012, 74.6)], &stuck).is_empty());
-        assert!(honesty_problems(&r, &[fit(0.5, 18.0)], &stuck).is_empty());
+        assert!(honesty_problems(&r, &[fit(0.012, 74.6)], &stuck)
+            .0
+            .is_empty());
+        assert!(honesty_problems(&r, &[fit(0.5, 18.0)], &stuck).0.is_empty());
+        // one recording poor among well reproduced ones: a warning, not a
+        // problem (pooled 24 %); and the stuck test needs a problem of the pool
+        let two = [r[0].clone(), r[0].clone()];
+        let (p, w) = honesty_problems(&two, &[fit(0.5, 74.6), fit(0.1, 5.0)], &stuck);
+        assert!(p.is_empty(), "{p:?}");
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("74.6 % RMS") && w[0].contains("not refused"),
+            "{}",
+            w[0]
+        );
     }
 }
 
@@ -1153,7 +1348,7 @@ fn try_slow_component<F: Family>(
     (params, offset, activation): (&F::Params, f64, &StimulusActivation),
     rs: &[&MuscleRecording],
     free: &[(String, Bound)],
-    (lm, integrator): (LmOptions, TraceIntegrator),
+    run: &Run,
     current: &(TraceFitted<F>, TraceFit<F>),
 ) -> Result<(Option<(TraceFitted<F>, TraceFit<F>)>, String)> {
     let mut f = free.to_vec();
@@ -1164,7 +1359,7 @@ fn try_slow_component<F: Family>(
             .with("pulse_width_s", k * activation.pulse_width_s())
             .expect("every kind has a width")?
             .with_slow(fraction, tau_s)?;
-        let got = fit_stage::<F>(params, offset, &a, rs, &f, lm, integrator)?;
+        let got = fit_stage::<F>(params, offset, &a, rs, &f, run)?;
         if best.as_ref().is_none_or(|b| got.0.fit.rmse < b.0.fit.rmse) {
             best = Some(got);
         }
@@ -1230,15 +1425,61 @@ fn inside(v: f64, b: Bound) -> f64 {
     }
 }
 
+/// How the stages' fits run: the fitter's options, the integrator, and whom to tell.
+#[derive(Clone, Copy)]
+struct Run<'a> {
+    lm: LmOptions,
+    integrator: TraceIntegrator,
+    progress: Option<fn(&str)>,
+    stage: &'a str,
+}
+
+impl<'a> Run<'a> {
+    fn at(&self, stage: &'a str) -> Self {
+        Self { stage, ..*self }
+    }
+
+    /// The observer of one fit: a line per iteration, at most one every
+    /// [`PROGRESS_EVERY_S`] after the first, with the RMSE and the time left at most (the
+    /// iterations left to the limit at the mean time per iteration so far: most fits stop
+    /// long before it, so this is a bound, said as one).
+    fn observer(&self) -> impl FnMut(myolab_fit::Iteration) + '_ {
+        let clock = std::time::Instant::now();
+        let mut said = f64::NEG_INFINITY;
+        move |it: myolab_fit::Iteration| {
+            let Some(p) = self.progress else { return };
+            let t = clock.elapsed().as_secs_f64();
+            if it.iteration > 1 && t - said < PROGRESS_EVERY_S {
+                return;
+            }
+            said = t;
+            let per = t / it.iteration as f64;
+            p(&format!(
+                "  {}: iteration {}, RMSE {:.4} N, {:.1} s ({:.2} s per iteration; at most {:.0} s left at the limit of {})",
+                self.stage,
+                it.iteration,
+                it.rmse,
+                t,
+                per,
+                per * (it.max_iterations - it.iteration) as f64,
+                it.max_iterations
+            ));
+        }
+    }
+}
+
+/// The least interval (s) between two progress lines of one fit.
+const PROGRESS_EVERY_S: f64 = 5.0;
+
 fn fit_stage<F: Family>(
     params: &F::Params,
     offset: f64,
     activation: &StimulusActivation,
     recs: &[&MuscleRecording],
     free: &[(String, Bound)],
-    lm: LmOptions,
-    integrator: TraceIntegrator,
+    run: &Run,
 ) -> Result<(TraceFitted<F>, TraceFit<F>)> {
+    let integrator = run.integrator;
     let value = |name: &str| {
         if name == LENGTH_OFFSET {
             offset
@@ -1263,7 +1504,7 @@ fn fit_stage<F: Family>(
             .collect(),
         trace: recs.iter().map(|r| r.window(integrator)).collect(),
     };
-    let fitted = problem.run(lm)?;
+    let fitted = problem.run_observed(run.lm, &mut run.observer())?;
     Ok((fitted, problem))
 }
 

@@ -523,7 +523,11 @@ fn isometric_recordings_at_two_lengths_determine_the_length_offset() {
         .iter()
         .find(|e| e.name == "length_offset_mm")
         .expect("the offset is fitted");
-    assert!((e.initial - (truth().length_offset_mm + 4.0)).abs() < 1e-9);
+    // the joint fit starts from the data's start (the first isometric recording's length,
+    // 4 mm off) or from the stages' end, whichever ends lower: both reach the noise here
+    let from_data = (e.initial - (truth().length_offset_mm + 4.0)).abs() < 1e-9;
+    let from_stages = (e.initial - truth().length_offset_mm).abs() < 0.5;
+    assert!(from_data || from_stages, "started at {}", e.initial);
     let z = (e.value - truth().length_offset_mm) / e.std_error;
     assert!(z.abs() <= 2.0, "offset {} ± {}", e.value, e.std_error);
     assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
@@ -688,6 +692,9 @@ fn a_single_twitch_cannot_tell_f_max_from_the_active_state_and_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let recs = vec![load(&twitch(dir.path(), RATE_HZ, 4))];
     let c = characterize(&recs, &Options::default()).unwrap();
+    for e in &c.report.estimates {
+        eprintln!("{}: {} ± {}", e.name, e.value, e.std_error);
+    }
     assert!(!c.report.problems.is_empty());
     let text: Vec<String> = c.report.problems.iter().map(|p| p.to_string()).collect();
     eprintln!("{text:#?}");

@@ -54,6 +54,23 @@ fn force_map() -> ColumnMap {
     map
 }
 
+/// The mean `rmse_percent_fmax` (of the authors' 15.51 N) of `m`'s predictions of rat 1's
+/// recordings in `folder`.
+fn mean_score(dir: &Path, folder: &str, m: &AnyMuscle) -> f64 {
+    let scores: Vec<f64> = files(&dir.join("recordings").join(folder))
+        .iter()
+        .map(|f| {
+            let r = muscle::read(f, &force_map()).unwrap();
+            muscle::predict_any(m, &r, Some(15.51))
+                .unwrap()
+                .lab
+                .unwrap()
+                .rmse_percent_fmax
+        })
+        .collect();
+    scores.iter().sum::<f64>() / scores.len() as f64
+}
+
 fn csv_column(p: &Path, col: usize) -> Vec<f64> {
     std::fs::read_to_string(p)
         .unwrap()
@@ -207,18 +224,7 @@ fn characterized_on_its_own_recordings_the_labs_model_predicts_the_held_out_cycl
     std::fs::write(&file, vsh::muscle_file_text(&c, "test")).unwrap();
     let m = AnyMuscle::load(&file).unwrap();
     for (folder, published) in [("QR", 3.3), ("SR", 2.8), ("ISOM", 5.4), ("SSC", 5.4)] {
-        let scores: Vec<f64> = files(&dir.join("recordings").join(folder))
-            .iter()
-            .map(|f| {
-                let r = muscle::read(f, &force_map()).unwrap();
-                muscle::predict_any(&m, &r, Some(15.51))
-                    .unwrap()
-                    .lab
-                    .unwrap()
-                    .rmse_percent_fmax
-            })
-            .collect();
-        let mean = scores.iter().sum::<f64>() / scores.len() as f64;
+        let mean = mean_score(&dir, folder, &m);
         eprintln!("{folder}: {mean:.2} % of F_max (the authors' estimates: {published})");
         assert!(
             mean <= published,
@@ -285,4 +291,36 @@ fn compare_puts_both_of_the_authors_estimates_side_by_side_and_gives_both_rows_o
         }
     }
     assert!(c.markdown().contains("| work_loop | 54 |"));
+}
+
+/// Issue 31's "done when", in the library: the default characterize (the two-element model
+/// from the cat-soleus preset, every start the data's) on rat 1's ISOM, QR and SR recordings
+/// is accepted (no fit problem; two recordings it reproduces poorly are warnings) and
+/// predicts the held-out stretch-shortening cycles at or below the authors' 5.4 % of F_max
+/// (measured 4.13 %). Its other kinds are not at the authors' (ISOM 5.57, QR 6.74, SR 3.70
+/// against 5.4, 3.3, 2.8: docs/characterize.md), so they are printed, not asserted. About
+/// 4 minutes on 2 cores.
+#[test]
+fn the_default_characterize_predicts_the_held_out_cycles_at_or_below_the_authors_error() {
+    use myolab_pipeline::characterize::{characterize, Options};
+    let Some(dir) = shared() else { return };
+    let mut train = Vec::new();
+    for folder in ["ISOM", "QR", "SR"] {
+        for f in files(&dir.join("recordings").join(folder)) {
+            train.push(muscle::read(&f, &force_map()).unwrap());
+        }
+    }
+    let c = characterize(&train, &Options::default()).unwrap();
+    assert!(c.report.problems.is_empty(), "{:?}", c.report.problems);
+    let m = AnyMuscle::Characterized(c.muscle);
+    for (folder, published) in [("QR", 3.3), ("SR", 2.8), ("ISOM", 5.4), ("SSC", 5.4)] {
+        let mean = mean_score(&dir, folder, &m);
+        eprintln!("{folder}: {mean:.2} % of F_max (the authors' estimates: {published})");
+        if folder == "SSC" {
+            assert!(
+                mean <= published,
+                "SSC: {mean} against the authors' {published}"
+            );
+        }
+    }
 }

@@ -67,6 +67,19 @@ pub(super) trait Family: TraceModel + Into<Model> {
     fn reference_mtu_mm(p: &Self::Params) -> f64;
     /// The name of F_max, and its unit in newtons (1 for N, 1e-3 for mN).
     const F_MAX: (&'static str, f64);
+    /// Whether the model's force-length curve scales with its length scale (the two-element
+    /// model's, in l_opt), so that a data-driven start may move it; the four-element
+    /// model's is fixed in millimetres.
+    const SCALES_WITH_LENGTH: bool = false;
+    /// How much of a fibre length change the muscle-tendon length sees (the cosine of the
+    /// pennation angle).
+    fn length_projection(_p: &Self::Params) -> f64 {
+        1.0
+    }
+    /// The length scale's parameter name, where it is one ([`Family::SCALES_WITH_LENGTH`]).
+    const LENGTH_SCALE: &'static str = "";
+    /// Set the length scale (mm) a data-driven start found.
+    fn set_length_scale_mm(_p: &mut Self::Params, _mm: f64) {}
     /// The rest of the data-driven start, from the fastest shortening under stimulation (mm/s).
     fn start_speed(_p: &mut Self::Params, _fastest_shortening_mm_per_s: f64) {}
     /// The passive stage's parameters; `p` moved where the fit can leave it (a parallel
@@ -109,6 +122,10 @@ impl Family for TwoElement {
         p.l_opt_mm * p.pennation_deg.to_radians().cos() + p.tendon_slack_mm
     }
     const F_MAX: (&'static str, f64) = ("f_max_n", 1.0);
+    const SCALES_WITH_LENGTH: bool = true;
+    fn set_length_scale_mm(p: &mut TwoElementParams, mm: f64) {
+        p.l_opt_mm = mm;
+    }
     /// v_max at least 1.5 times the fastest shortening (the fibre cannot outrun it).
     fn start_speed(p: &mut TwoElementParams, v: f64) {
         p.v_max_lopt_per_s = p.v_max_lopt_per_s.max(1.5 * v / p.l_opt_mm);
@@ -130,7 +147,10 @@ impl Family for TwoElement {
         }
         f
     }
-    const SERIES: (&'static str, Bound) = ("tendon_strain_at_fmax", Bound::Interval(0.001, 0.3));
+    /// Up to a strain of 1 at F_max: the series element of a lever preparation lumps tendon,
+    /// aponeurosis, cross-bridges and the clamp or thread, and rat 1's quick releases ended
+    /// on the tendon's 0.3 (the bound this was before).
+    const SERIES: (&'static str, Bound) = ("tendon_strain_at_fmax", Bound::Interval(0.001, 1.0));
     fn shortening() -> Vec<(String, Bound)> {
         named(&[
             ("v_max_lopt_per_s", Bound::Positive),
