@@ -103,6 +103,12 @@ fn percents(flag: &str, text: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// The largest cycle number `--keep` takes (a recording of 1e7 samples, the simulation
+/// limit, holds fewer cycles at any rate a lever runs): checked before a range is expanded,
+/// which `1:18446744073709551615` once did, into a panic, and `1:1000000000` into an 8 GB
+/// allocation.
+const MAX_CYCLE: usize = 100_000;
+
 /// `2:4` or `2,3,4`.
 fn cycle_list(text: &str) -> Result<Vec<usize>> {
     let bad = || {
@@ -116,6 +122,11 @@ fn cycle_list(text: &str) -> Result<Vec<usize>> {
         if a > b {
             return Err(bad());
         }
+        if b > MAX_CYCLE {
+            return Err(anyhow!(
+                "--keep `{text}`: cycle {b} is beyond the largest a recording holds ({MAX_CYCLE})"
+            ));
+        }
         (a..=b).collect()
     } else {
         text.split(',')
@@ -124,6 +135,11 @@ fn cycle_list(text: &str) -> Result<Vec<usize>> {
     };
     if v.is_empty() || v.contains(&0) {
         return Err(bad());
+    }
+    if let Some(b) = v.iter().find(|&&c| c > MAX_CYCLE) {
+        return Err(anyhow!(
+            "--keep `{text}`: cycle {b} is beyond the largest a recording holds ({MAX_CYCLE})"
+        ));
     }
     Ok(v)
 }
@@ -443,4 +459,29 @@ fn loop_figures(t: &LeverTrace, r: &lever::WorkloopResult) -> (Figure, Figure) {
         .with(loops),
         Figure::new(title, "percent of cycle").with(power),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keep_is_bounded_before_a_range_is_expanded() {
+        assert_eq!(cycle_list("2:4").unwrap(), vec![2, 3, 4]);
+        assert_eq!(cycle_list("2, 5").unwrap(), vec![2, 5]);
+        for huge in [
+            "1:18446744073709551615",
+            "1:1000000000",
+            "1:100001",
+            "3,100001",
+        ] {
+            let e = cycle_list(huge).unwrap_err().to_string();
+            assert!(
+                e.contains("beyond the largest a recording holds (100000)"),
+                "{huge}: {e}"
+            );
+        }
+        assert!(cycle_list("1:18446744073709551616").is_err());
+        assert!(cycle_list("0:3").is_err() && cycle_list("4:2").is_err());
+    }
 }

@@ -128,3 +128,86 @@ fn names_the_muscles_to_choose_from_and_refuses_a_bad_excitation() {
     assert!((v["mtu_length_m"].as_f64().unwrap() - 0.3).abs() < 1e-15);
     assert_eq!(v["samples"], 101);
 }
+
+/// Issue 37 item 3: the limits every simulation has, before anything is read or allocated,
+/// each refused with its option and value, none a panic, an abort or an endless run.
+#[test]
+fn osim_refuses_what_no_muscle_can_run_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    let osim = reference("opensim_thelen_sine.osim");
+    let refused = |args: &[&str], model: &std::path::Path, says: &str| {
+        let o = myolab()
+            .arg("osim")
+            .arg(model)
+            .args(["--excitation", "0.5"])
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            matches!(o.status.code(), Some(c) if c != 0 && c != 101),
+            "{args:?}: {err}"
+        );
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?}");
+    };
+    refused(
+        &["--duration", "1e300"],
+        &osim,
+        "duration 1e300: gives more than 1e7 output samples",
+    );
+    refused(
+        &["--duration", "1e7"],
+        &osim,
+        "more than 1e7 output samples",
+    );
+    refused(
+        &["--rate", "1e300"],
+        &osim,
+        "rate 1e300: is above the limit of 1e6 Hz",
+    );
+    refused(
+        &["--amplitude", "0.01", "--frequency", "1e12"],
+        &osim,
+        "above half the output rate",
+    );
+    refused(&["--length", "0"], &osim, "must stay above 0 m");
+    refused(
+        &["--length", "0.01", "--amplitude", "0.02"],
+        &osim,
+        "must stay above 0 m",
+    );
+    refused(
+        &["--length", "1e300"],
+        &osim,
+        "more than 3 times the muscle's own",
+    );
+    #[cfg(unix)]
+    {
+        refused(
+            &[],
+            std::path::Path::new("/dev/zero"),
+            "a character device, not a regular file",
+        );
+        // --out onto a device: refused, and the device stays one
+        let o = myolab()
+            .arg("osim")
+            .arg(&osim)
+            .args(["--excitation", "0.5", "--out", "/dev/null"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains("not a regular file"),
+            "{err}"
+        );
+        use std::os::unix::fs::FileTypeExt;
+        assert!(std::fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device());
+    }
+}

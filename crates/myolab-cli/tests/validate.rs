@@ -313,6 +313,12 @@ fn bad_plans_name_the_file_line_and_value() {
             "F99",
         ),
         ("kind = \"steady\"", "kind = \"stedy\"", "stedy"),
+        // the model's own domain, as `simulate` checks it (issue 37 item 6)
+        (
+            "activation = { invert = \"F43\" }",
+            "activation = { constant = 2.0 }",
+            "the two_element model is defined for activations in [0, 1]",
+        ),
     ];
     for (from, to, needle) in cases {
         assert!(text.contains(from), "{from}");

@@ -1,5 +1,6 @@
-//! Atomic file output: write to a temporary file in the target's directory, flush and sync
-//! it, then rename it over the target. A crash or an error leaves either the old file or
+//! Atomic file output: write to a new temporary file in the target's directory
+//! (`create_new`), flush and sync it, rename it over the target, then sync the directory.
+//! A target that exists and is not a regular file (a device, a FIFO) is refused. A crash or an error leaves either the old file or
 //! the new one, never a truncated one; the temporary file is removed on error, and one left
 //! by a killed process is removed by the next command that writes into the same folder
 //! ([`crate::output::remove_stale_temporaries`]). A replaced file keeps its permissions.
@@ -22,9 +23,36 @@ pub fn write_atomic(
         .file_name()
         .ok_or_else(|| IoError::io(path, std::io::Error::other("not a file path")))?
         .to_string_lossy();
+    // the rule of the output check once more, where every file output passes: a target
+    // that exists and is not a regular file (a device, a FIFO, a folder) is not replaced
+    if let Ok(m) = fs::metadata(path) {
+        if !m.is_file() {
+            return Err(IoError::Content {
+                path: path.to_path_buf(),
+                what: format!(
+                    "is {}, not a regular file: myolab writes only regular files (it would replace this one)",
+                    crate::input::kind(&m)
+                ),
+            });
+        }
+    }
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {
-        let file = File::create(&tmp)?;
+        // a new file, never one that is there (a leftover of this process id's earlier
+        // run is removed first: it is ours by its name)
+        let create = || {
+            fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&tmp)
+        };
+        let file = match create() {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                fs::remove_file(&tmp)?;
+                create()?
+            }
+            other => other?,
+        };
         let mut w = BufWriter::new(file);
         fill(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error())?;
@@ -39,7 +67,18 @@ pub fn write_atomic(
         let _ = fs::remove_file(&tmp);
         return Err(IoError::io(path, e));
     }
+    sync_dir(dir);
     Ok(())
+}
+
+/// Make a rename in `dir` durable: fsync the folder itself (POSIX keeps a new name only once
+/// its directory is synced; a crash just after the rename could otherwise lose it). Where a
+/// folder cannot be opened or synced (not every platform and filesystem allows it) the
+/// rename stands as the filesystem keeps it.
+pub fn sync_dir(dir: &Path) {
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
 }
 
 /// [`write_atomic`] for a string.
@@ -63,5 +102,33 @@ mod tests {
         assert!(err.is_err());
         assert_eq!(fs::read_to_string(&p).unwrap(), "good\n");
         assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_not_replaced_by_a_regular_file() {
+        // refused before anything is created beside it: /dev/null stays a device
+        let e = write_string_atomic(Path::new("/dev/null"), "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("a character device, not a regular file"), "{e}");
+        use std::os::unix::fs::FileTypeExt;
+        assert!(fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device());
+    }
+
+    #[test]
+    fn a_leftover_temporary_of_this_process_is_replaced_not_written_into() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.csv");
+        let tmp = dir
+            .path()
+            .join(format!(".out.csv.{}.tmp", std::process::id()));
+        fs::write(&tmp, "stale and longer than the new text\n").unwrap();
+        write_string_atomic(&p, "new\n").unwrap();
+        assert_eq!(fs::read_to_string(&p).unwrap(), "new\n");
+        assert!(!tmp.exists());
     }
 }

@@ -26,9 +26,12 @@ impl NumericTable {
     }
 }
 
+/// The largest numeric table read whole (a recording streams instead).
+pub const MAX_TABLE_BYTES: u64 = 256 << 20;
+
 /// Read a CSV file of numeric columns. All rows must have the same number of fields.
 pub fn read_numeric_table(path: &Path) -> Result<NumericTable, IoError> {
-    let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
+    let text = crate::input::read_text_bounded(path, MAX_TABLE_BYTES, "a numeric table")?;
     parse_numeric_table(path, &text)
 }
 

@@ -10,6 +10,7 @@ pub mod csv_source;
 pub mod csvline;
 pub mod ddf;
 pub mod error;
+pub mod input;
 pub mod lever;
 pub mod open;
 pub mod osim;

@@ -11,7 +11,6 @@ use crate::recording::{
 use crate::sto::{write_sto_header, StoSource};
 use crate::IoError;
 use serde::Serialize;
-use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
@@ -19,8 +18,8 @@ use std::path::Path;
 /// storage), then by extension (`.ddf`, `.sto`, `.mot`), else CSV.
 pub fn detect(path: &Path) -> Result<Format, IoError> {
     let mut head = [0u8; 4096];
-    let n = File::open(path)
-        .and_then(|mut f| f.read(&mut head))
+    let n = crate::input::open_regular(path)?
+        .read(&mut head)
         .map_err(|e| IoError::io(path, e))?;
     let text = String::from_utf8_lossy(&head[..n]);
     let text = text.trim_start_matches('\u{feff}');
@@ -44,8 +43,7 @@ pub fn detect(path: &Path) -> Result<Format, IoError> {
 /// Open a recording of any format as a stream. The column map applies to CSV files.
 pub fn open(path: &Path, map: &ColumnMap) -> Result<Box<dyn RowSource>, IoError> {
     let format = detect(path)?;
-    let reader =
-        BufReader::with_capacity(1 << 16, File::open(path).map_err(|e| IoError::io(path, e))?);
+    let reader = BufReader::with_capacity(1 << 16, crate::input::open_regular(path)?);
     open_reader(reader, path, format, map)
 }
 

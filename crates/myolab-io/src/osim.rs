@@ -63,8 +63,11 @@ impl AnyOsimMuscle {
     }
 }
 
+/// The largest `.osim` file read (OpenSim's full-body models are a few MB).
+pub const MAX_OSIM_BYTES: u64 = 64 << 20;
+
 fn read(path: &Path) -> Result<String, IoError> {
-    std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))
+    crate::input::read_text_bounded(path, MAX_OSIM_BYTES, "an .osim model file")
 }
 
 /// Read the DeGrooteFregly2016Muscle `name` (or the only one) of an `.osim` file.

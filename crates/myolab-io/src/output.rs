@@ -6,8 +6,9 @@
 //! - an output that is one of the inputs (same file, by path or by inode), or a folder
 //!   output that contains an input: nothing writes over what it reads;
 //! - two outputs on one path;
-//! - an output file whose folder does not exist, that is a folder, a symbolic link, or
-//!   read-only; an output folder that is a file;
+//! - an output file whose folder does not exist, that is a folder, a symbolic link, a
+//!   device, FIFO or socket (anything but a regular file), or read-only; an output folder
+//!   that is anything but a folder;
 //! - an existing output folder that holds files myolab did not write (no [`MARKER`]).
 //!
 //! It also removes the temporaries that killed runs of earlier processes left in the output
@@ -125,6 +126,18 @@ impl Outputs {
                     return Err(refuse(
                         &f.path,
                         format!("{} is a folder, where a file is expected", f.what),
+                    ));
+                }
+                if !m.is_file() {
+                    // the rename that replaces an output whole would put a regular file in
+                    // place of the device or FIFO (`--out /dev/null` once did)
+                    return Err(refuse(
+                        &f.path,
+                        format!(
+                            "{} is {}, not a regular file: myolab writes only regular files (it would replace this one); name a file",
+                            f.what,
+                            crate::input::kind(m)
+                        ),
                     ));
                 }
                 if m.permissions().readonly() {
@@ -409,6 +422,7 @@ impl StagedDir {
             return Err(IoError::io(&self.target, e));
         }
         self.committed = true;
+        crate::atomic::sync_dir(&parent_of(&self.target));
         if let Some(old) = old {
             let _ = fs::remove_dir_all(old);
         }
@@ -501,6 +515,23 @@ mod tests {
             std::os::unix::fs::symlink(&target, &link).unwrap();
             let e = msg(Outputs::new().file("--out", &link).check().unwrap_err());
             assert!(e.contains("symbolic link"), "{e}");
+            // a device or a FIFO would be replaced by the rename: refused (issue 37)
+            let e = msg(Outputs::new()
+                .file("--out", Path::new("/dev/null"))
+                .check()
+                .unwrap_err());
+            assert!(
+                e.contains("--out is a character device, not a regular file"),
+                "{e}"
+            );
+            let fifo = d.path().join("pipe.csv");
+            let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+            if made.is_ok_and(|s| s.success()) {
+                let e = msg(Outputs::new().file("--out", &fifo).check().unwrap_err());
+                assert!(e.contains("a FIFO (named pipe), not a regular file"), "{e}");
+                let e = msg(Outputs::new().dir("--out", &fifo).check().unwrap_err());
+                assert!(e.contains("exists and is not a folder"), "{e}");
+            }
         }
         let ro = d.path().join("ro.csv");
         fs::write(&ro, "keep").unwrap();

@@ -179,6 +179,50 @@ pub fn run(r: &OsimRun) -> Result<OsimTrace> {
     };
     positive(r.duration_s, "duration", "seconds")?;
     positive(r.rate_hz, "rate", "samples per second")?;
+    // the size limits every simulation has (docs/reliability.md), before anything is read
+    myolab_core::limits::output_samples(r.duration_s, r.rate_hz).map_err(|e| {
+        let key = if e.field == "output_rate_hz" {
+            "rate"
+        } else {
+            "duration"
+        };
+        Error::from(ConfigError::new(
+            "",
+            key,
+            format!("{key} {}: {}", cell(e.value), e.reason),
+        ))
+    })?;
+    let refuse = |key: &str, m: String| -> Error { ConfigError::new("", key, m).into() };
+    if !(r.amplitude_m.is_finite()) {
+        return Err(refuse(
+            "amplitude",
+            format!(
+                "amplitude {}: must be a finite number of metres",
+                cell(r.amplitude_m)
+            ),
+        ));
+    }
+    if !(r.frequency_hz.is_finite() && r.frequency_hz >= 0.0) {
+        return Err(refuse(
+            "frequency",
+            format!(
+                "frequency {}: must be a finite, non-negative number of Hz",
+                cell(r.frequency_hz)
+            ),
+        ));
+    }
+    // a sine faster than half the output rate cannot be seen in the output (and at 1e12 Hz
+    // the error-controlled integration never ends)
+    if r.amplitude_m != 0.0 && r.frequency_hz > 0.5 * r.rate_hz {
+        return Err(refuse(
+            "frequency",
+            format!(
+                "frequency {} Hz: above half the output rate ({} Hz), the output cannot show the sine; raise --rate or lower --frequency",
+                cell(r.frequency_hz),
+                cell(r.rate_hz)
+            ),
+        ));
+    }
     let pts = parse_excitation(&r.excitation)?;
     let read = read_any(&r.model, r.muscle.as_deref())?;
     let refused = |e: myolab_core::ParamError, name: &str| {
@@ -206,7 +250,33 @@ pub fn run(r: &OsimRun) -> Result<OsimTrace> {
             Vec::new(),
         ),
     };
-    let length = r.length_m.unwrap_or_else(|| default_length(&parameters));
+    let natural = default_length(&parameters);
+    let length = r.length_m.unwrap_or(natural);
+    // a muscle-tendon length is positive throughout the sine, and within a plausible
+    // multiple of the muscle's own (its optimal fibre along a slack tendon): 1e300 m once
+    // gave 2.4e304 N
+    let (shortest, longest) = (length - r.amplitude_m.abs(), length + r.amplitude_m.abs());
+    if !(shortest > 0.0) {
+        return Err(refuse(
+            "length",
+            format!(
+                "muscle-tendon length {} m with amplitude {} m reaches {} m: a muscle-tendon length must stay above 0 m",
+                cell(length),
+                cell(r.amplitude_m),
+                cell(shortest)
+            ),
+        ));
+    }
+    if natural > 0.0 && longest > MAX_LENGTH_MULTIPLE * natural {
+        return Err(refuse(
+            "length",
+            format!(
+                "muscle-tendon length up to {} m: more than {MAX_LENGTH_MULTIPLE} times the muscle's own {} m (its optimal fibre along a slack tendon); not a length this muscle can have",
+                cell(longest),
+                cell(natural)
+            ),
+        ));
+    }
     let (amp, w) = (r.amplitude_m, 2.0 * PI * r.frequency_hz);
     let kin = |t: f64| (length + amp * (w * t).sin(), amp * w * (w * t).cos());
     let exc = |t: f64| interpolate(&pts, t);
@@ -292,6 +362,10 @@ pub fn run(r: &OsimRun) -> Result<OsimTrace> {
         adjustments,
     })
 }
+
+/// How many times its own length (optimal fibre along a slack tendon) a muscle-tendon
+/// length may be: a muscle stretched to three times its length has torn long before.
+pub const MAX_LENGTH_MULTIPLE: f64 = 3.0;
 
 /// A number as its shortest round-trip text, in exponent form when tiny or huge.
 fn cell(x: f64) -> String {

@@ -189,6 +189,21 @@ pub fn run_experiment(exp: &Experiment, dir: &Path) -> Result<RunOutput> {
             myolab_core::limits::fixed_steps(exp.duration_s, step_s)
                 .map_err(|e| param_to_config("integrator", e))?;
         }
+        // the fixed-step methods step at most one output interval (every method ends an
+        // interval in whole steps): a longer step the file gives would silently be the
+        // interval's (issue 37 item 8: 5 and 20 ms ran as 1 ms, 10.57 N off the 0.1 ms run)
+        let interval = 1.0 / exp.output_rate_hz;
+        if exp.integrator.is_some() && step_s > interval * (1.0 + 1e-9) {
+            return Err(ConfigError::new(
+                "integrator",
+                "step_s",
+                format!(
+                    "step_s = {step_s} s is longer than the output interval ({interval} s at {} Hz): a fixed-step method steps at most one output interval, so the run would not be at {step_s} s; give step_s ≤ {interval}, or lower output_rate_hz",
+                    exp.output_rate_hz
+                ),
+            )
+            .into());
+        }
     }
     let model = exp.model.build()?;
     let newton = matches!(

@@ -16,7 +16,12 @@ pub fn read_text(path: &Path) -> Result<String> {
         path: path.to_path_buf(),
         problem,
     };
-    let file = std::fs::File::open(path).map_err(|e| text_err(format!("cannot read: {e}")))?;
+    // a FIFO, a device or a folder refused before it is opened (a FIFO would block)
+    let file = myolab_io::input::open_regular(path).map_err(|e| match e {
+        myolab_io::IoError::Io { cause, .. } => text_err(format!("cannot read: {cause}")),
+        myolab_io::IoError::Content { what, .. } => text_err(what),
+        other => text_err(other.to_string()),
+    })?;
     let mut bytes = Vec::new();
     file.take(MAX_CONFIG_BYTES + 1)
         .read_to_end(&mut bytes)

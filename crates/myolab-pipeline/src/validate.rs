@@ -858,15 +858,24 @@ pub fn validate(
                     inv.clipped,
                 )
             }
-            ActivationSource::Constant(a) => (
-                ActivationSignal::prescribed(
-                    vec![d.time_s[0], d.time_s[d.time_s.len() - 1]],
-                    vec![*a; 2],
-                )?,
-                format!("constant {a}"),
-                0,
-                0,
-            ),
+            ActivationSource::Constant(a) => {
+                // the model's own domain check, as `simulate` applies it (issue 37 item 6:
+                // `constant = 2.0` predicted 43 N at 698 % RMS here)
+                if let Model::TwoElement(two) = &m {
+                    two.check_activation_range(*a, *a).map_err(|e| {
+                        ConfigError::new(&table, "activation", format!("`constant = {a}`: {e}"))
+                    })?;
+                }
+                (
+                    ActivationSignal::prescribed(
+                        vec![d.time_s[0], d.time_s[d.time_s.len() - 1]],
+                        vec![*a; 2],
+                    )?,
+                    format!("constant {a}"),
+                    0,
+                    0,
+                )
+            }
             ActivationSource::Fit(kind) => {
                 let sa = stimulus_activation.as_ref().ok_or_else(|| {
                     ConfigError::new(

@@ -46,3 +46,18 @@ fn rodas3_settings_are_checked_by_key() {
     let e = force_with("kind = \"rodas3\"\nstep_s = 1e-3").unwrap_err();
     assert!(e.contains("step_s"), "{e}");
 }
+
+/// Issue 37 item 8: a fixed step longer than the output interval is refused by key, not run
+/// silently at the interval.
+#[test]
+fn a_fixed_step_longer_than_the_output_interval_is_refused() {
+    for kind in ["rk4", "heun", "sdirk2"] {
+        let e = force_with(&format!("kind = \"{kind}\"\nstep_s = 5e-3")).unwrap_err();
+        assert!(
+            e.contains("step_s") && e.contains("longer than the output interval"),
+            "{kind}: {e}"
+        );
+    }
+    // the interval itself is a step
+    assert!(force_with("kind = \"sdirk2\"\nstep_s = 1e-3").is_ok());
+}
