@@ -434,8 +434,9 @@ fn item8_a_stimulus_file_is_streamed_not_read_whole() {
             "kind = \"file\"\npath = \"/dev/zero\"",
         )],
     );
-    // the line limit (1 MiB) stops the read: an error, not 9.7 GB
-    refused(&f, &["/dev/zero", "line longer than"]);
+    // refused before it is opened (issue 37: only regular files are read); before that
+    // rule, the line limit (1 MiB) stopped the read: an error, not 9.7 GB
+    refused(&f, &["/dev/zero", "a character device, not a regular file"]);
 }
 
 #[test]
