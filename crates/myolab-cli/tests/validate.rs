@@ -313,6 +313,13 @@ fn bad_plans_name_the_file_line_and_value() {
             "F99",
         ),
         ("kind = \"steady\"", "kind = \"stedy\"", "stedy"),
+        // issue 37 item 11: a smoothing window beyond the recording, a negative weight
+        ("smoothing_s = 0.1", "smoothing_s = 1e9", "smoothing_s"),
+        (
+            "kind = \"steady\"",
+            "kind = \"steady\"\nweight = -1.0",
+            "`weight` = -1: must be finite and > 0",
+        ),
         // the model's own domain, as `simulate` checks it (issue 37 item 6)
         (
             "activation = { invert = \"F43\" }",

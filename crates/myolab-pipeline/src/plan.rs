@@ -602,6 +602,23 @@ impl Plan {
             let (_, length) = rec.channel(Role::Length).ok_or_else(|| {
                 Error::input(&path, format!("trial `{}` has no length channel", t.name))
             })?;
+            // the smoothing window must fit inside the recording (1e9 s was accepted)
+            let span = match (rec.time_s.first(), rec.time_s.last()) {
+                (Some(a), Some(b)) => b - a,
+                _ => 0.0,
+            };
+            let smoothing = self.recordings.smoothing_s;
+            if !(smoothing.is_finite() && smoothing > 0.0 && smoothing <= span) {
+                return Err(ConfigError::new(
+                    "recordings",
+                    "smoothing_s",
+                    format!(
+                        "`smoothing_s` = {smoothing}: must be > 0 s and at most the length of trial `{}` ({span} s)",
+                        t.name
+                    ),
+                )
+                .into());
+            }
             let s = savitzky_golay(&rec.time_s, length, self.recordings.smoothing_s, 2)
                 .map_err(|e| Error::input(&path, format!("trial `{}`: {e}", t.name)))?;
             out.insert(
@@ -824,6 +841,19 @@ impl Plan {
                 }
                 Some(n) => n,
             };
+            // a window's residuals count `weight` times: a negative or zero weight would
+            // turn the fit away from the data or drop the window unsaid (issue 37 item 11)
+            if !(w.weight.is_finite() && w.weight > 0.0) {
+                return Err(ConfigError {
+                    table,
+                    key: "weight".into(),
+                    message: format!(
+                        "`weight` = {}: must be finite and > 0 (drop the window to leave it out)",
+                        w.weight
+                    ),
+                }
+                .into());
+            }
             let idx: Vec<usize> = (0..d.time_s.len())
                 .filter(|&k| d.time_s[k] >= w.start_s && d.time_s[k] <= w.end_s)
                 .step_by(every)

@@ -58,6 +58,28 @@ pub fn cycles(
     let smooth = butter2(0.05)
         .expect("0.05 is inside (0, 1)")
         .filtfilt(position_mm);
+    // a length that does not move is no work loop, at any level: the filter's rounding
+    // ripple on a constant 2 mm found "cycles" of zero work (issue 37 item 10). Moving means
+    // a smoothed range above ten times the channel's sample noise and above 1e-9 of its level
+    let (lo, hi) = smooth
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let mut steps: Vec<f64> = position_mm
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .collect();
+    steps.sort_by(f64::total_cmp);
+    let noise =
+        steps.get(steps.len() / 2).copied().unwrap_or(0.0) * 1.4826 / std::f64::consts::SQRT_2;
+    let level = lo.abs().max(hi.abs()).max(1.0);
+    if !(hi - lo > 10.0 * noise && hi - lo > 1e-9 * level) {
+        return Err(AnalysisError::input(
+            "position",
+            "no cyclic length change: this looks like an isometric recording",
+        ));
+    }
     let q = ((0.25 * sample_rate_hz / cycle_frequency_hz).floor() - 1.0).max(1.0) as usize;
     let peaks = findpeaks(&smooth, q, q);
     if peaks.is_empty() {
@@ -142,6 +164,14 @@ pub fn analyze(
         return Err(AnalysisError::input(
             "recording",
             "position, force and cycle labels differ in length",
+        ));
+    }
+    // the direction of the position axis, no more: 2 would double every velocity and power,
+    // NaN made them null (issue 37 item 11)
+    if velocity_sign != 1.0 && velocity_sign != -1.0 {
+        return Err(AnalysisError::input(
+            "velocity sign",
+            format!("{velocity_sign}: must be -1 (shortening positive as position falls, workloopR's default) or 1"),
         ));
     }
     let total = labels.iter().copied().max().unwrap_or(0);
@@ -272,6 +302,28 @@ mod tests {
             res[0].work_j
         );
         assert!(analyze(&x, &force, &labels, &[8], fs, -1.0).is_err());
+        // the position axis's direction, nothing else
+        assert!(analyze(&x, &force, &labels, &[3], fs, 1.0).is_ok());
+        for bad in [0.0, 2.0, f64::NAN, -0.5] {
+            let e = analyze(&x, &force, &labels, &[3], fs, bad)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("must be -1"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_length_that_does_not_move_has_no_cycles_at_any_level() {
+        for level in [0.0, 2.0, -7.5, 1e4] {
+            let x = vec![level; 5000];
+            let e = cycles(&x, 10_000.0, 10.0, CycleDef::PeakToPeak).unwrap_err();
+            assert!(e.to_string().contains("isometric"), "{level}: {e}");
+        }
+        // jitter of a held length is not movement either
+        let jitter: Vec<f64> = (0..5000)
+            .map(|i| 2.0 + if i % 2 == 0 { 1e-3 } else { -1e-3 })
+            .collect();
+        assert!(cycles(&jitter, 10_000.0, 10.0, CycleDef::PeakToPeak).is_err());
     }
 
     #[test]
