@@ -608,12 +608,13 @@ impl Plan {
                 _ => 0.0,
             };
             let smoothing = self.recordings.smoothing_s;
-            if !(smoothing.is_finite() && smoothing > 0.0 && smoothing <= span) {
+            // (0: no smoothing, as a quick release's step needs)
+            if !(smoothing.is_finite() && smoothing >= 0.0 && smoothing <= span) {
                 return Err(ConfigError::new(
                     "recordings",
                     "smoothing_s",
                     format!(
-                        "`smoothing_s` = {smoothing}: must be > 0 s and at most the length of trial `{}` ({span} s)",
+                        "`smoothing_s` = {smoothing}: must be at least 0 s (0: no smoothing) and at most the length of trial `{}` ({span} s)",
                         t.name
                     ),
                 )
