@@ -72,7 +72,9 @@ pub enum AnalyzeKind {
 #[derive(clap::Args, Debug, Clone)]
 pub struct CorrectionArgs {
     /// Gear ratio G: force × G, position ÷ G.
-    #[arg(long, default_value_t = 1.0)]
+    // a negative value reaches the domain check (`--gear-ratio -2` was the argument
+    // parser's "unexpected argument", issue 35)
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub gear_ratio: f64,
     /// Multiply position by −1.
     #[arg(long)]

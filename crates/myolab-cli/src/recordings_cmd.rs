@@ -29,7 +29,7 @@ pub struct Columns {
     #[arg(long = "unit", value_name = "ROLE=UNIT")]
     pub unit: Vec<String>,
     /// Gear ratio G of the lever arm (any format): force × G, length ÷ G.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub gear_ratio: Option<f64>,
     /// Multiply length by −1 (any format).
     #[arg(long)]

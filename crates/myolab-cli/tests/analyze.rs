@@ -209,6 +209,25 @@ fn workloop_work_and_power_are_the_hand_computed_ones() {
         (w2 - cycles[0]["work_J"].as_f64().unwrap()).abs() < 1e-12,
         "{w2}"
     );
+    // a negative gear ratio gets the domain error 0 gets, not the parser's "unexpected
+    // argument" (issue 35)
+    for g in ["-2", "0"] {
+        let o = myolab()
+            .args([
+                os("analyze"),
+                os("workloop"),
+                f.as_os_str(),
+                os("--gear-ratio"),
+                os(g),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains(&format!("gear ratio {g}: must be finite and > 0")),
+            "{g}: {err}"
+        );
+    }
 }
 
 #[test]

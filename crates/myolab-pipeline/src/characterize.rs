@@ -31,8 +31,9 @@
 //! peak force against length (`data::isometric_peak_curve`), l_opt raised from the preset's
 //! where the shortest length under stimulation lies farther below that peak. The
 //! integration is checked on the recordings against a five times smaller step at the start
-//! (a larger difference than half a recording's force noise switches to the smaller step,
-//! which the muscle file keeps) and at the fitted values (a problem). Each fit reports its
+//! (a larger difference than a recording tolerates, half its force noise or 2 % of the
+//! model's misfit, switches to the smaller step, which the muscle file keeps) and at the
+//! fitted values (a problem). Each fit reports its
 //! iterations, RMSE and a bound on the time left ([`Options::progress`]).
 //!
 //! Each stage starts from the previous one's values; the joint fit is the answer, and its
@@ -650,10 +651,10 @@ fn characterize_as<F: Family>(
     let given = Given::check::<F>(&opts.given, &preset)?;
     let mut base = given.onto::<F>(preset);
     let isometric: Vec<&MuscleRecording> = recs.iter().filter(|r| r.kind.is_isometric()).collect();
-    // the length scale from the isometric peaks' width, where they trace a curve: the
-    // thresholds below are fractions of it, and a preset's (cat soleus's 38 mm against a
-    // rat gastrocnemius's 14 mm) left rat 1's four lengths too close for a force-length
-    // stage and its quick releases too small for a series-elasticity stage
+    // the isometric peaks against length, where they trace a curve: its vertex starts the
+    // length offset, and the fibre's length scale is raised where the recordings need it
+    // (a start from the peaks' width instead changed the length scale of simulated muscles
+    // whose preset is the truth, and so the width the fits recover: it is not used)
     let peak_curve = isometric_peak_curve(&isometric);
     let mut notes = Vec::new();
     let mut scale_from_data = false;
