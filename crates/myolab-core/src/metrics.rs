@@ -49,6 +49,22 @@ fn sum_sq_error(measured: &[f64], predicted: &[f64]) -> Result<f64, MetricError>
         .sum())
 }
 
+/// A channel's sample noise from its successive differences: the median of
+/// `|x[k+1] − x[k]|` × 1.4826 / √2, the standard deviation of white noise (1.4826 turns a
+/// median absolute deviation into an SD, √2 undoes the difference of two samples), robust to
+/// the slow movement and the few jumps a recording holds. 0 for fewer than two samples.
+pub fn sample_noise(x: &[f64]) -> f64 {
+    let mut d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    d.sort_by(f64::total_cmp);
+    let n = d.len();
+    let median = match n {
+        0 => 0.0,
+        _ if n % 2 == 1 => d[n / 2],
+        _ => 0.5 * (d[n / 2 - 1] + d[n / 2]),
+    };
+    median * 1.4826 / std::f64::consts::SQRT_2
+}
+
 /// Percent RMS error, eq. 2 of Perreault, Heckman & Sandercock:
 /// `100 · sqrt( Σ (F_exp − F_Hill)² / Σ F_exp² )`.
 /// Note the normalisation by the mean square of the *measured* force (not its variance):

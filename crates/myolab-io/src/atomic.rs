@@ -1,7 +1,7 @@
 //! Atomic file output: write to a new temporary file in the target's directory
 //! (`create_new`), flush and sync it, rename it over the target, then sync the directory.
-//! A target that exists and is not a regular file (a device, a FIFO) is refused. A crash or an error leaves either the old file or
-//! the new one, never a truncated one; the temporary file is removed on error, and one left
+//! A target that exists and is not a regular file (a device, a FIFO) is refused. A crash or
+//! an error leaves either the old file or the new one, never a truncated one; the temporary file is removed on error, and one left
 //! by a killed process is removed by the next command that writes into the same folder
 //! ([`crate::output::remove_stale_temporaries`]). A replaced file keeps its permissions.
 
@@ -25,16 +25,14 @@ pub fn write_atomic(
         .to_string_lossy();
     // the rule of the output check once more, where every file output passes: a target
     // that exists and is not a regular file (a device, a FIFO, a folder) is not replaced
-    if let Ok(m) = fs::metadata(path) {
-        if !m.is_file() {
-            return Err(IoError::Content {
-                path: path.to_path_buf(),
-                what: format!(
-                    "is {}, not a regular file: myolab writes only regular files (it would replace this one)",
-                    crate::input::kind(&m)
-                ),
-            });
-        }
+    if let Some(what) = fs::metadata(path)
+        .ok()
+        .and_then(|m| crate::input::not_replaceable(&m))
+    {
+        return Err(IoError::Content {
+            path: path.to_path_buf(),
+            what,
+        });
     }
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {

@@ -38,6 +38,18 @@ pub(crate) fn kind(m: &fs::Metadata) -> &'static str {
     }
 }
 
+/// Why an existing output path of metadata `m` is not written over: it is not a regular
+/// file (the rename that replaces an output whole would put one in its place); `None` for a
+/// regular file.
+pub(crate) fn not_replaceable(m: &fs::Metadata) -> Option<String> {
+    (!m.is_file()).then(|| {
+        format!(
+            "is {}, not a regular file: myolab writes only regular files (it would replace this one)",
+            kind(m)
+        )
+    })
+}
+
 /// `path` opened for reading, where it is a regular file (after links); refused otherwise,
 /// before it is opened.
 pub fn open_regular(path: &Path) -> Result<File, IoError> {

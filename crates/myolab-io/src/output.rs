@@ -128,17 +128,9 @@ impl Outputs {
                         format!("{} is a folder, where a file is expected", f.what),
                     ));
                 }
-                if !m.is_file() {
-                    // the rename that replaces an output whole would put a regular file in
-                    // place of the device or FIFO (`--out /dev/null` once did)
-                    return Err(refuse(
-                        &f.path,
-                        format!(
-                            "{} is {}, not a regular file: myolab writes only regular files (it would replace this one); name a file",
-                            f.what,
-                            crate::input::kind(m)
-                        ),
-                    ));
+                // a device or FIFO would be replaced (`--out /dev/null` once was)
+                if let Some(why) = crate::input::not_replaceable(m) {
+                    return Err(refuse(&f.path, format!("{} {why}; name a file", f.what)));
                 }
                 if m.permissions().readonly() {
                     return Err(refuse(

@@ -239,8 +239,7 @@ pub(crate) fn length_noise_mm(l: &[f64]) -> f64 {
 /// A signal's sample noise: the median absolute successive difference, scaled to a standard
 /// deviation for white noise.
 pub(crate) fn sample_noise(x: &[f64]) -> f64 {
-    let d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
-    median(d) * 1.4826 / std::f64::consts::SQRT_2
+    myolab_core::metrics::sample_noise(x)
 }
 
 /// The floors of the noise estimates behind an isotonic window's weight: 0.1 µm (below a

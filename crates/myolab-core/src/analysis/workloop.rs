@@ -66,13 +66,7 @@ pub fn cycles(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
             (a.min(x), b.max(x))
         });
-    let mut steps: Vec<f64> = position_mm
-        .windows(2)
-        .map(|w| (w[1] - w[0]).abs())
-        .collect();
-    steps.sort_by(f64::total_cmp);
-    let noise =
-        steps.get(steps.len() / 2).copied().unwrap_or(0.0) * 1.4826 / std::f64::consts::SQRT_2;
+    let noise = crate::metrics::sample_noise(position_mm);
     let level = lo.abs().max(hi.abs()).max(1.0);
     if !(hi - lo > 10.0 * noise && hi - lo > 1e-9 * level) {
         return Err(AnalysisError::input(
